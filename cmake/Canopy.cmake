@@ -1,0 +1,44 @@
+# Shared build rules for Canopy's own code.
+
+# Warnings are errors on our code (never on third-party headers: those come in as SYSTEM).
+add_library(canopy_warnings INTERFACE)
+target_compile_options(canopy_warnings INTERFACE
+  -Wall -Wextra -Wpedantic -Werror
+  -Wshadow -Wnon-virtual-dtor -Woverloaded-virtual -Wcast-align
+  -Wformat=2 -Wimplicit-fallthrough -Wmissing-declarations -Wundef
+  -Wnull-dereference -Wdouble-promotion)
+
+add_library(canopy_options INTERFACE)
+target_link_libraries(canopy_options INTERFACE canopy_warnings)
+if(CANOPY_SANITIZE)
+  target_compile_options(canopy_options INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
+                         -fno-sanitize-recover=undefined)
+  target_link_options(canopy_options INTERFACE -fsanitize=address,undefined)
+endif()
+if(CANOPY_TSAN)
+  target_compile_options(canopy_options INTERFACE -fsanitize=thread -fno-omit-frame-pointer)
+  target_link_options(canopy_options INTERFACE -fsanitize=thread)
+endif()
+
+include(GoogleTest)
+
+# canopy_test(NAME SOURCES... LIBS ...)
+#   NAME ending in _test   : needs nothing (label "unit")
+#   NAME ending in _gltest : needs an EGL context (label "gl")
+function(canopy_test name)
+  cmake_parse_arguments(T "" "TIMEOUT" "SOURCES;LIBS" ${ARGN})
+  if(name MATCHES "_gltest$")
+    set(label gl)
+  elseif(name MATCHES "_test$")
+    set(label unit)
+  else()
+    message(FATAL_ERROR "test target '${name}' must end in _test or _gltest")
+  endif()
+  if(NOT T_TIMEOUT)
+    set(T_TIMEOUT 120)
+  endif()
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main canopy_options)
+  gtest_discover_tests(${name} PROPERTIES LABELS ${label} TIMEOUT ${T_TIMEOUT}
+                       DISCOVERY_TIMEOUT 60 WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+endfunction()

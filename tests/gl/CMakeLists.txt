@@ -1,0 +1,1 @@
+canopy_test(context_gltest SOURCES context_gltest.cpp LIBS canopy_gl)
