@@ -18,6 +18,9 @@ option(CANOPY_TSAN "thread sanitizer on all our code" OFF)
 option(CANOPY_BENCHMARKS "build Google Benchmark targets" ON)
 option(CANOPY_FUZZ "build libFuzzer targets (needs clang)" OFF)
 option(CANOPY_UNIT_ONLY "configure only what the unit tests need (sanitizer builds)" OFF)
+# Developer convenience: a ;-list of modules (treegen, protocol, scene, impostor, gl, ...) to
+# configure alone, with their tests. Empty = everything.
+set(CANOPY_ONLY "" CACHE STRING "configure only these modules (empty: all)")
 
 include(cmake/Canopy.cmake)
 
@@ -31,7 +34,7 @@ endif()
 
 enable_testing()
 
-add_subdirectory(treegen)
-add_subdirectory(protocol)
+canopy_module_dir(treegen treegen)
+canopy_module_dir(protocol protocol)
 add_subdirectory(server)
 add_subdirectory(tests)

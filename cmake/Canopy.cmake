@@ -42,3 +42,23 @@ function(canopy_test name)
   gtest_discover_tests(${name} PROPERTIES LABELS ${label} TIMEOUT ${T_TIMEOUT}
                        DISCOVERY_TIMEOUT 60 WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 endfunction()
+
+# canopy_wanted(MODULE OUT): OUT is TRUE when MODULE is configured in this build.
+function(canopy_wanted module out)
+  set(yes TRUE)
+  if(CANOPY_ONLY AND NOT module IN_LIST CANOPY_ONLY)
+    set(yes FALSE)
+  endif()
+  if(CANOPY_UNIT_ONLY AND module MATCHES "^(gl|engine|stream|app|load|integration)$")
+    set(yes FALSE)
+  endif()
+  set(${out} ${yes} PARENT_SCOPE)
+endfunction()
+
+# canopy_module_dir(MODULE DIR): add_subdirectory(DIR) if it exists and MODULE is wanted.
+function(canopy_module_dir module dir)
+  canopy_wanted(${module} yes)
+  if(yes AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endfunction()

@@ -1,9 +1,13 @@
-# tests/: unit (*_test, no context), gl (*_gltest, EGL context), integration, fuzz, load.
-foreach(dir unit gl integration load fuzz)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
-    if(CANOPY_UNIT_ONLY AND dir MATCHES "^(gl|integration|load)$")
-      continue()
-    endif()
-    add_subdirectory(${dir})
-  endif()
+# tests/: unit/<module> (*_test, no context), gl/ (*_gltest, EGL context), integration/,
+# load/ (canopy-load), fuzz/. Each folder is configured when its module is wanted.
+file(GLOB unit_dirs LIST_DIRECTORIES true RELATIVE ${CMAKE_CURRENT_SOURCE_DIR}/unit
+     ${CMAKE_CURRENT_SOURCE_DIR}/unit/*)
+foreach(module ${unit_dirs})
+  canopy_module_dir(${module} unit/${module})
 endforeach()
+canopy_module_dir(gl gl)
+canopy_module_dir(integration integration)
+canopy_module_dir(load load)
+if(CANOPY_FUZZ)
+  add_subdirectory(fuzz)
+endif()
