@@ -14,7 +14,8 @@ runtime=(
 build=(
   build-essential cmake ninja-build pkg-config git
   libegl-dev libgl-dev libepoxy-dev libglm-dev
-  libopenimageio-dev libwebsockets-dev nlohmann-json3-dev libturbojpeg0-dev
+  # openimageio-tools: oiiotool/idiff for inspecting reference images and diffs
+  libopenimageio-dev openimageio-tools libwebsockets-dev nlohmann-json3-dev libturbojpeg0-dev
   libtinygltf-dev libstb-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   clang libclang-rt-14-dev                               # libFuzzer + sanitizer runtimes

@@ -1,0 +1,320 @@
+#include "impostor_atlas.hpp"
+
+#include <glm/gtc/matrix_transform.hpp>
+#include <glm/gtc/type_ptr.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+namespace canopy::gl {
+namespace {
+
+constexpr int kMaxClasses = 4;
+
+constexpr const char* kQuadVertex = R"(#version 450 core
+layout(location = 0) in vec4 i_centre_tint;
+layout(location = 1) in vec4 i_right_alpha;
+layout(location = 2) in vec4 i_up_layer;
+layout(location = 3) in vec4 i_class;
+uniform mat4 u_view_proj;
+out vec2 v_uv;
+flat out int v_class;
+flat out float v_layer;
+flat out float v_tint;
+flat out float v_alpha;
+const vec2 kCorner[4] = vec2[](vec2(-1, -1), vec2(1, -1), vec2(-1, 1), vec2(1, 1));
+void main() {
+  vec2 c = kCorner[gl_VertexID];
+  vec3 p = i_centre_tint.xyz + c.x * i_right_alpha.xyz + c.y * i_up_layer.xyz;
+  v_uv = c * 0.5 + 0.5;
+  v_class = int(i_class.x + 0.5);
+  v_layer = i_up_layer.w;
+  v_tint = i_centre_tint.w;
+  v_alpha = i_right_alpha.w;
+  gl_Position = u_view_proj * vec4(p, 1.0);
+})";
+
+constexpr const char* kQuadFragment = R"(#version 450 core
+in vec2 v_uv;
+flat in int v_class;
+flat in float v_layer;
+flat in float v_tint;
+flat in float v_alpha;
+uniform sampler2DArray u_tex[4];
+out vec4 o_colour;
+void main() {
+  vec2 dx = dFdx(v_uv), dy = dFdy(v_uv);
+  vec3 uvw = vec3(v_uv, v_layer);
+  vec4 c;
+  switch (v_class) {
+    case 0: c = textureGrad(u_tex[0], uvw, dx, dy); break;
+    case 1: c = textureGrad(u_tex[1], uvw, dx, dy); break;
+    case 2: c = textureGrad(u_tex[2], uvw, dx, dy); break;
+    default: c = textureGrad(u_tex[3], uvw, dx, dy); break;
+  }
+  c.rgb *= v_tint;
+  c *= v_alpha;
+  if (c.a < 0.004) discard;
+  o_colour = c;
+})";
+
+constexpr const char* kMipVertex = R"(#version 450 core
+void main() {
+  vec2 p = vec2((gl_VertexID << 1) & 2, gl_VertexID & 2);
+  gl_Position = vec4(p * 2.0 - 1.0, 0.0, 1.0);
+})";
+
+// Box filter of premultiplied colour: the mean alpha equals the covered fraction.
+constexpr const char* kMipFragment = R"(#version 450 core
+uniform sampler2DArray u_src;
+uniform int u_layer;
+uniform int u_level;
+out vec4 o_colour;
+void main() {
+  ivec2 p = ivec2(gl_FragCoord.xy) * 2;
+  vec4 s = texelFetch(u_src, ivec3(p, u_layer), u_level)
+         + texelFetch(u_src, ivec3(p + ivec2(1, 0), u_layer), u_level)
+         + texelFetch(u_src, ivec3(p + ivec2(0, 1), u_layer), u_level)
+         + texelFetch(u_src, ivec3(p + ivec2(1, 1), u_layer), u_level);
+  o_colour = s * 0.25;
+})";
+
+int mip_levels(int size) {
+  int levels = 1;
+  while ((size >> levels) >= 4) ++levels;  // stop at 4x4
+  return levels;
+}
+
+glm::vec3 rotate_y(const glm::vec3& v, float c, float s) {
+  return {c * v.x + s * v.z, v.y, -s * v.x + c * v.z};
+}
+glm::vec3 unrotate_y(const glm::vec3& v, float c, float s) {
+  return {c * v.x - s * v.z, v.y, s * v.x + c * v.z};
+}
+
+}  // namespace
+
+QuadDraw place_quad(const BakedQuad& q, const InstanceGPU& inst, float model_height, Slot slot) {
+  QuadDraw d;
+  d.slot = slot;
+  d.centre = glm::vec3(inst.x, inst.y + 0.5f * model_height * inst.scale, inst.z);
+  d.right = rotate_y(q.right, inst.cos_yaw, inst.sin_yaw) * inst.scale;
+  d.up = rotate_y(q.up, inst.cos_yaw, inst.sin_yaw) * inst.scale;
+  d.tint = inst.tint;
+  d.alpha = inst.alpha;
+  return d;
+}
+
+ImpostorAtlas::~ImpostorAtlas() { release(); }
+
+void ImpostorAtlas::release() {
+  if (!textures_.empty()) glDeleteTextures(GLsizei(textures_.size()), textures_.data());
+  if (!depth_.empty()) glDeleteRenderbuffers(GLsizei(depth_.size()), depth_.data());
+  if (fbo_) glDeleteFramebuffers(1, &fbo_);
+  if (quad_prog_) glDeleteProgram(quad_prog_);
+  if (mip_prog_) glDeleteProgram(mip_prog_);
+  if (quad_vao_) glDeleteVertexArrays(1, &quad_vao_);
+  if (quad_buf_) glDeleteBuffers(1, &quad_buf_);
+  textures_.clear();
+  depth_.clear();
+  fbo_ = quad_prog_ = mip_prog_ = quad_vao_ = quad_buf_ = 0;
+}
+
+size_t ImpostorAtlas::slot_bytes(int size) {
+  size_t total = 0;
+  for (int l = 0; l < mip_levels(size); ++l) total += size_t(size >> l) * size_t(size >> l) * 4;
+  return total;
+}
+
+size_t ImpostorAtlas::bytes() const {
+  size_t total = 0;
+  for (const SizeClass& c : classes_) total += slot_bytes(c.size) * size_t(c.layers);
+  return total;
+}
+
+bool ImpostorAtlas::init(const std::vector<SizeClass>& classes, std::string& error) {
+  release();
+  if (classes.empty() || classes.size() > kMaxClasses) {
+    error = "impostor atlas: between 1 and 4 size classes";
+    return false;
+  }
+  classes_ = classes;
+  for (const SizeClass& c : classes_) {
+    if (c.size < 8 || (c.size & (c.size - 1)) != 0 || c.layers < 1) {
+      error = "impostor atlas: sizes must be powers of two >= 8 with at least one layer";
+      return false;
+    }
+    GLuint tex = 0;
+    glCreateTextures(GL_TEXTURE_2D_ARRAY, 1, &tex);
+    glTextureStorage3D(tex, mip_levels(c.size), GL_RGBA8, c.size, c.size, c.layers);
+    glTextureParameteri(tex, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
+    glTextureParameteri(tex, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glTextureParameteri(tex, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    glTextureParameteri(tex, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    textures_.push_back(tex);
+    GLuint rb = 0;
+    glCreateRenderbuffers(1, &rb);
+    glNamedRenderbufferStorage(rb, GL_DEPTH_COMPONENT24, c.size, c.size);
+    depth_.push_back(rb);
+  }
+  glCreateFramebuffers(1, &fbo_);
+  quad_prog_ = build_program(kQuadVertex, kQuadFragment, error);
+  if (!quad_prog_) return false;
+  mip_prog_ = build_program(kMipVertex, kMipFragment, error);
+  if (!mip_prog_) return false;
+  glCreateVertexArrays(1, &quad_vao_);
+  for (GLuint a = 0; a < 4; ++a) {
+    glEnableVertexArrayAttrib(quad_vao_, a);
+    glVertexArrayAttribFormat(quad_vao_, a, 4, GL_FLOAT, GL_FALSE, a * 16);
+    glVertexArrayAttribBinding(quad_vao_, a, 0);
+  }
+  glVertexArrayBindingDivisor(quad_vao_, 0, 1);
+  if (glGetError() != GL_NO_ERROR) {
+    error = "impostor atlas: GL error while allocating " + std::to_string(bytes() >> 20) + " MiB";
+    return false;
+  }
+  return true;
+}
+
+BakedQuad ImpostorAtlas::bake(ForestRenderer& renderer, const GpuMesh& mesh, const BakeInput& in,
+                              Slot slot) {
+  const InstanceGPU& inst = in.instance;
+  const float r = in.radius * inst.scale, h = in.height * inst.scale;
+  const glm::vec3 centre(inst.x, inst.y + 0.5f * h, inst.z);
+  glm::vec3 to_centre = centre - in.eye;
+  float dist = glm::length(to_centre);
+  if (!(dist > 1e-4f)) {  // degenerate: look from the +Z side
+    to_centre = glm::vec3(0, 0, -1);
+    dist = 1e-4f;
+  }
+  const glm::vec3 dir = to_centre / dist;
+  const glm::vec3 up_hint = std::abs(dir.y) > 0.999f ? glm::vec3(0, 0, -1) : glm::vec3(0, 1, 0);
+  const glm::mat4 view = glm::lookAt(in.eye, centre, up_hint);
+
+  // Fit the frustum to the cylinder: 2 rings of 16 points, radius inflated to cover the chords.
+  const float ring = r / std::cos(3.14159265f / 16.0f);
+  float tan_x = 0, tan_y = 0, z_near = 1e30f, z_far = 0;
+  for (int k = 0; k < 16; ++k) {
+    const float a = float(k) * (6.2831853f / 16.0f);
+    for (float yy : {-0.5f * h, 0.5f * h}) {
+      const glm::vec3 p = centre + glm::vec3(ring * std::cos(a), yy, ring * std::sin(a));
+      const glm::vec4 v = view * glm::vec4(p, 1.0f);
+      const float depth = std::max(-v.z, 1e-3f);
+      tan_x = std::max(tan_x, std::abs(v.x) / depth);
+      tan_y = std::max(tan_y, std::abs(v.y) / depth);
+      z_near = std::min(z_near, depth);
+      z_far = std::max(z_far, depth);
+    }
+  }
+  const int size = classes_[size_t(slot.size_class)].size;
+  const float pad = float(size) / float(size - 2);  // one empty texel on every side
+  tan_x = std::min(tan_x * pad, 50.0f);
+  tan_y = std::min(tan_y * pad, 50.0f);
+  const float n = std::max(z_near * 0.9f, 1e-3f), f = std::max(z_far * 1.1f, n * 2.0f);
+  const glm::mat4 proj = glm::frustum(-tan_x * n, tan_x * n, -tan_y * n, tan_y * n, n, f);
+
+  glNamedFramebufferTextureLayer(fbo_, GL_COLOR_ATTACHMENT0, textures_[size_t(slot.size_class)], 0,
+                                 slot.layer);
+  glNamedFramebufferRenderbuffer(fbo_, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER,
+                                 depth_[size_t(slot.size_class)]);
+  renderer.begin_target(fbo_, size, size, view, proj, /*transparent=*/true);
+  InstanceGPU opaque = inst;
+  opaque.tint = 1.0f;  // tint is applied when the quad is drawn, per instance
+  opaque.alpha = 1.0f;
+  const TreeBatch batch{&mesh, std::span<const InstanceGPU>(&opaque, 1)};
+  renderer.draw_trees(std::span<const TreeBatch>(&batch, 1));
+  build_mips(slot);
+
+  // Quad vectors in world space, then into the model frame (unrotate, unscale).
+  const glm::vec3 cam_right = glm::normalize(glm::cross(dir, up_hint));
+  const glm::vec3 cam_up = glm::cross(cam_right, dir);
+  const float s = inst.scale > 0 ? inst.scale : 1.0f;
+  BakedQuad q;
+  q.right = unrotate_y(cam_right * (tan_x * dist), inst.cos_yaw, inst.sin_yaw) / s;
+  q.up = unrotate_y(cam_up * (tan_y * dist), inst.cos_yaw, inst.sin_yaw) / s;
+  q.view_dir = unrotate_y(dir, inst.cos_yaw, inst.sin_yaw);
+  q.distance = dist / s;
+  return q;
+}
+
+void ImpostorAtlas::build_mips(Slot slot) {
+  const GLuint tex = textures_[size_t(slot.size_class)];
+  const int size = classes_[size_t(slot.size_class)].size;
+  const int levels = mip_levels(size);
+  glDisable(GL_DEPTH_TEST);
+  glDisable(GL_BLEND);
+  glUseProgram(mip_prog_);
+  glBindTextureUnit(0, tex);
+  glUniform1i(glGetUniformLocation(mip_prog_, "u_src"), 0);
+  glUniform1i(glGetUniformLocation(mip_prog_, "u_layer"), slot.layer);
+  glNamedFramebufferRenderbuffer(fbo_, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, 0);
+  glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
+  glBindVertexArray(quad_vao_);
+  for (int level = 1; level < levels; ++level) {
+    // Sample only level-1 while writing `level`: no feedback loop.
+    glTextureParameteri(tex, GL_TEXTURE_BASE_LEVEL, level - 1);
+    glTextureParameteri(tex, GL_TEXTURE_MAX_LEVEL, level - 1);
+    glNamedFramebufferTextureLayer(fbo_, GL_COLOR_ATTACHMENT0, tex, level, slot.layer);
+    glViewport(0, 0, size >> level, size >> level);
+    glUniform1i(glGetUniformLocation(mip_prog_, "u_level"), level - 1);
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+  }
+  glTextureParameteri(tex, GL_TEXTURE_BASE_LEVEL, 0);
+  glTextureParameteri(tex, GL_TEXTURE_MAX_LEVEL, levels - 1);
+  glEnable(GL_DEPTH_TEST);
+}
+
+void ImpostorAtlas::draw(std::span<QuadDraw> quads, const glm::mat4& view_proj,
+                         const glm::vec3& eye) {
+  if (quads.empty()) return;
+  std::sort(quads.begin(), quads.end(), [&](const QuadDraw& a, const QuadDraw& b) {
+    const glm::vec3 da = a.centre - eye, db = b.centre - eye;
+    return glm::dot(da, da) > glm::dot(db, db);
+  });
+  std::vector<glm::vec4> data;
+  data.reserve(quads.size() * 4);
+  for (const QuadDraw& q : quads) {
+    data.emplace_back(q.centre, q.tint);
+    data.emplace_back(q.right, q.alpha);
+    data.emplace_back(q.up, float(q.slot.layer));
+    data.emplace_back(float(q.slot.size_class), 0, 0, 0);
+  }
+  const size_t bytes = data.size() * sizeof(glm::vec4);
+  if (bytes > quad_cap_) {
+    if (quad_buf_) glDeleteBuffers(1, &quad_buf_);
+    quad_cap_ = bytes * 2;
+    glCreateBuffers(1, &quad_buf_);
+    glNamedBufferStorage(quad_buf_, GLsizeiptr(quad_cap_), nullptr, GL_DYNAMIC_STORAGE_BIT);
+  }
+  glNamedBufferSubData(quad_buf_, 0, GLsizeiptr(bytes), data.data());
+  glVertexArrayVertexBuffer(quad_vao_, 0, quad_buf_, 0, 4 * sizeof(glm::vec4));
+
+  glUseProgram(quad_prog_);
+  glUniformMatrix4fv(glGetUniformLocation(quad_prog_, "u_view_proj"), 1, GL_FALSE,
+                     glm::value_ptr(view_proj));
+  const GLint units[kMaxClasses] = {0, 1, 2, 3};
+  glUniform1iv(glGetUniformLocation(quad_prog_, "u_tex"), kMaxClasses, units);
+  for (int i = 0; i < kMaxClasses; ++i)
+    glBindTextureUnit(GLuint(i), textures_[size_t(std::min(i, int(textures_.size()) - 1))]);
+  glEnable(GL_DEPTH_TEST);
+  glDepthFunc(GL_LEQUAL);
+  glDepthMask(GL_FALSE);
+  glDisable(GL_CULL_FACE);
+  glEnable(GL_BLEND);
+  glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
+  glBindVertexArray(quad_vao_);
+  glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, GLsizei(quads.size()));
+  glDisable(GL_BLEND);
+  glDepthMask(GL_TRUE);
+  glDepthFunc(GL_LESS);
+  glBindVertexArray(0);
+}
+
+void ImpostorAtlas::read_slot(Slot slot, std::vector<uint8_t>& rgba) const {
+  const int size = classes_[size_t(slot.size_class)].size;
+  rgba.resize(size_t(size) * size * 4);
+  glGetTextureSubImage(textures_[size_t(slot.size_class)], 0, 0, 0, slot.layer, size, size, 1,
+                       GL_RGBA, GL_UNSIGNED_BYTE, GLsizei(rgba.size()), rgba.data());
+}
+
+}  // namespace canopy::gl

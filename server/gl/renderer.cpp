@@ -1,0 +1,209 @@
+#include "renderer.hpp"
+
+#include <glm/gtc/type_ptr.hpp>
+#include <utility>
+
+namespace canopy::gl {
+namespace {
+
+// Shared lighting: sun straight from above + hemispheric ambient + a height term that darkens
+// the inside/bottom of the crown. Everything depends on model-space data or n.y only, so it is
+// invariant under yaw (impostors stay valid across instances).
+constexpr const char* kLighting = R"(
+vec3 shade(vec3 albedo, vec3 n, float rel_height) {
+  float sun = max(n.y, 0.0);
+  float hemi = 0.5 + 0.5 * n.y;
+  float ao = mix(0.55, 1.0, clamp(rel_height, 0.0, 1.0));
+  return albedo * ao * (0.50 * hemi + 0.70 * sun + 0.12);
+}
+float hash13(vec3 p) {
+  p = fract(p * 0.1031);
+  p += dot(p, p.zyx + 31.32);
+  return fract((p.x + p.y) * p.z);
+}
+)";
+
+constexpr const char* kTreeVertex = R"(#version 450 core
+layout(location = 0) in vec3 a_pos;
+layout(location = 1) in vec3 a_normal;
+layout(location = 2) in vec4 i_pos_scale;
+layout(location = 3) in vec4 i_rot_tint;
+uniform mat4 u_view_proj;
+uniform float u_height;
+out vec3 v_normal;
+out vec3 v_model_pos;
+out float v_rel_height;
+out float v_tint;
+void main() {
+  float c = i_rot_tint.x, s = i_rot_tint.y;
+  // Rotation about +Y by yaw (counter-clockwise seen from above).
+  vec3 p = vec3(c * a_pos.x + s * a_pos.z, a_pos.y, -s * a_pos.x + c * a_pos.z);
+  vec3 n = vec3(c * a_normal.x + s * a_normal.z, a_normal.y, -s * a_normal.x + c * a_normal.z);
+  vec3 world = i_pos_scale.xyz + p * i_pos_scale.w;
+  v_normal = n;
+  v_model_pos = a_pos;
+  v_rel_height = a_pos.y / u_height;
+  v_tint = i_rot_tint.z;
+  gl_Position = u_view_proj * vec4(world, 1.0);
+})";
+
+constexpr const char* kTreeFragmentHead = R"(#version 450 core
+in vec3 v_normal;
+in vec3 v_model_pos;
+in float v_rel_height;
+in float v_tint;
+uniform vec3 u_albedo;
+uniform int u_leaves;
+out vec4 o_colour;
+)";
+
+constexpr const char* kTreeFragmentMain = R"(
+void main() {
+  vec3 n = normalize(v_normal);
+  if (u_leaves == 1 && !gl_FrontFacing) n = -n;
+  vec3 albedo = u_albedo * v_tint;
+  if (u_leaves == 1) albedo *= 0.8 + 0.4 * hash13(floor(v_model_pos * 4.0));
+  o_colour = vec4(shade(albedo, n, v_rel_height), 1.0);
+})";
+
+constexpr const char* kTerrainVertex = R"(#version 450 core
+layout(location = 0) in vec3 a_pos;
+layout(location = 1) in vec3 a_normal;
+uniform mat4 u_view_proj;
+out vec3 v_normal;
+void main() { v_normal = a_normal; gl_Position = u_view_proj * vec4(a_pos, 1.0); })";
+
+constexpr const char* kTerrainFragment = R"(#version 450 core
+in vec3 v_normal;
+out vec4 o_colour;
+void main() {
+  vec3 n = normalize(v_normal);
+  vec3 ground = vec3(0.30, 0.27, 0.17);
+  o_colour = vec4(ground * (0.45 + 0.6 * max(n.y, 0.0)), 1.0);
+})";
+
+}  // namespace
+
+GpuTerrain::GpuTerrain(const TerrainArrays& a) : count_(GLsizei(a.indices.size())) {
+  glCreateBuffers(1, &vbo_);
+  glNamedBufferStorage(vbo_, GLsizeiptr(a.vertices.size_bytes()), a.vertices.data(), 0);
+  glCreateBuffers(1, &ibo_);
+  glNamedBufferStorage(ibo_, GLsizeiptr(a.indices.size_bytes()), a.indices.data(), 0);
+  glCreateVertexArrays(1, &vao_);
+  glVertexArrayVertexBuffer(vao_, 0, vbo_, 0, sizeof(VertexPN));
+  glVertexArrayElementBuffer(vao_, ibo_);
+  for (GLuint attr = 0; attr < 2; ++attr) {
+    glEnableVertexArrayAttrib(vao_, attr);
+    glVertexArrayAttribFormat(vao_, attr, 3, GL_FLOAT, GL_FALSE, attr * 12);
+    glVertexArrayAttribBinding(vao_, attr, 0);
+  }
+}
+
+GpuTerrain::GpuTerrain(GpuTerrain&& o) noexcept { *this = std::move(o); }
+GpuTerrain& GpuTerrain::operator=(GpuTerrain&& o) noexcept {
+  if (this != &o) {
+    release();
+    std::swap(vao_, o.vao_);
+    std::swap(vbo_, o.vbo_);
+    std::swap(ibo_, o.ibo_);
+    std::swap(count_, o.count_);
+  }
+  return *this;
+}
+GpuTerrain::~GpuTerrain() { release(); }
+void GpuTerrain::release() {
+  if (vao_) glDeleteVertexArrays(1, &vao_);
+  if (vbo_) glDeleteBuffers(1, &vbo_);
+  if (ibo_) glDeleteBuffers(1, &ibo_);
+  vao_ = vbo_ = ibo_ = 0;
+}
+
+ForestRenderer::~ForestRenderer() {
+  if (tree_prog_) glDeleteProgram(tree_prog_);
+  if (terrain_prog_) glDeleteProgram(terrain_prog_);
+  if (instance_buf_) glDeleteBuffers(1, &instance_buf_);
+}
+
+bool ForestRenderer::init(std::string& error) {
+  const std::string frag = std::string(kTreeFragmentHead) + kLighting + kTreeFragmentMain;
+  tree_prog_ = build_program(kTreeVertex, frag.c_str(), error);
+  if (!tree_prog_) return false;
+  terrain_prog_ = build_program(kTerrainVertex, kTerrainFragment, error);
+  return terrain_prog_ != 0;
+}
+
+void ForestRenderer::begin(const Framebuffer& fb, const glm::mat4& view, const glm::mat4& proj,
+                           bool transparent) {
+  begin_target(fb.fbo(), fb.width(), fb.height(), view, proj, transparent);
+}
+
+void ForestRenderer::begin_target(GLuint fbo, int width, int height, const glm::mat4& view,
+                                  const glm::mat4& proj, bool transparent) {
+  glBindFramebuffer(GL_FRAMEBUFFER, fbo);
+  glViewport(0, 0, width, height);
+  if (transparent) glClearColor(0, 0, 0, 0);
+  else glClearColor(kSkyColour.r, kSkyColour.g, kSkyColour.b, 1.0f);
+  glDepthMask(GL_TRUE);
+  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+  glEnable(GL_DEPTH_TEST);
+  glDepthFunc(GL_LESS);
+  glDisable(GL_BLEND);
+  view_proj_ = proj * view;
+  triangles_ = 0;
+}
+
+void ForestRenderer::draw_terrain(const GpuTerrain& terrain) {
+  if (!terrain.vao()) return;
+  glUseProgram(terrain_prog_);
+  glUniformMatrix4fv(glGetUniformLocation(terrain_prog_, "u_view_proj"), 1, GL_FALSE,
+                     glm::value_ptr(view_proj_));
+  glEnable(GL_CULL_FACE);
+  glBindVertexArray(terrain.vao());
+  glDrawElements(GL_TRIANGLES, terrain.count(), GL_UNSIGNED_INT, nullptr);
+  triangles_ += size_t(terrain.count()) / 3;
+}
+
+void ForestRenderer::draw_trees(std::span<const TreeBatch> batches) {
+  staging_.clear();
+  for (const TreeBatch& b : batches) staging_.insert(staging_.end(), b.instances.begin(), b.instances.end());
+  if (staging_.empty()) return;
+  if (staging_.size() > instance_cap_) {
+    if (instance_buf_) glDeleteBuffers(1, &instance_buf_);
+    instance_cap_ = staging_.size() * 2;
+    glCreateBuffers(1, &instance_buf_);
+    glNamedBufferStorage(instance_buf_, GLsizeiptr(instance_cap_ * sizeof(InstanceGPU)), nullptr,
+                         GL_DYNAMIC_STORAGE_BIT);
+  }
+  glNamedBufferSubData(instance_buf_, 0, GLsizeiptr(staging_.size() * sizeof(InstanceGPU)),
+                       staging_.data());
+  glUseProgram(tree_prog_);
+  glUniformMatrix4fv(glGetUniformLocation(tree_prog_, "u_view_proj"), 1, GL_FALSE,
+                     glm::value_ptr(view_proj_));
+  const GLint u_albedo = glGetUniformLocation(tree_prog_, "u_albedo");
+  const GLint u_leaves = glGetUniformLocation(tree_prog_, "u_leaves");
+  const GLint u_height = glGetUniformLocation(tree_prog_, "u_height");
+  GLuint base = 0;
+  for (const TreeBatch& b : batches) {
+    const auto n = GLsizei(b.instances.size());
+    if (n == 0 || !b.mesh) continue;
+    b.mesh->bind_instances(instance_buf_);
+    glBindVertexArray(b.mesh->vao());
+    glUniform1f(u_height, b.mesh->height());
+    glEnable(GL_CULL_FACE);
+    glUniform3fv(u_albedo, 1, glm::value_ptr(shading_.wood));
+    glUniform1i(u_leaves, 0);
+    glDrawElementsInstancedBaseInstance(GL_TRIANGLES, b.mesh->wood_count(), GL_UNSIGNED_INT,
+                                        nullptr, n, base);
+    glDisable(GL_CULL_FACE);
+    glUniform3fv(u_albedo, 1, glm::value_ptr(shading_.leaves));
+    glUniform1i(u_leaves, 1);
+    glDrawElementsInstancedBaseInstance(
+        GL_TRIANGLES, b.mesh->leaf_count(), GL_UNSIGNED_INT,
+        reinterpret_cast<const void*>(b.mesh->leaf_offset_bytes()), n, base);
+    triangles_ += b.mesh->triangles() * size_t(n);
+    base += GLuint(n);
+  }
+  glBindVertexArray(0);
+}
+
+}  // namespace canopy::gl

@@ -1,0 +1,98 @@
+// canopy::gl::ForestRenderer — the thin GL layer that draws a planned frame.
+//
+// PURPOSE
+//   Draws trees as true geometry (instanced, per model LOD: wood + leaves), the terrain when the
+//   scene asks for it, and impostor quads (see impostor_atlas.hpp), into a Framebuffer. One fixed
+//   light straight from above plus hemispheric ambient: both are invariant under rotation about
+//   +Y, so an impostor baked for one instance is correctly lit for every instance of its model.
+// USAGE
+//   ForestRenderer r; if (!r.init(err)) ...;
+//   r.begin(fb, view, proj, eye);                  // clears to the sky colour
+//   r.draw_terrain(terrain);                       // optional
+//   r.draw_trees(batches);                         // opaque true geometry
+//   atlas.draw(quads, view, proj);                 // blended impostors, back to front
+// DOES NOT
+//   Decide anything (which trees are true or impostored is the planner's job), cull, or read
+//   pixels back (readback.hpp). No state leaks between frames except GL bindings.
+// THREADING
+//   Render thread only (the thread owning the Context).
+#pragma once
+
+#include <epoxy/gl.h>
+
+#include <glm/glm.hpp>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "gl/mesh.hpp"
+#include "gl/shader.hpp"
+
+namespace canopy::gl {
+
+inline constexpr glm::vec3 kSkyColour{0.62f, 0.76f, 0.92f};
+
+struct TreeBatch {
+  const GpuMesh* mesh = nullptr;
+  std::span<const InstanceGPU> instances;
+};
+
+struct TerrainArrays {
+  std::span<const VertexPN> vertices;
+  std::span<const uint32_t> indices;
+};
+
+class GpuTerrain {
+ public:
+  GpuTerrain() = default;
+  explicit GpuTerrain(const TerrainArrays& arrays);
+  GpuTerrain(GpuTerrain&&) noexcept;
+  GpuTerrain& operator=(GpuTerrain&&) noexcept;
+  GpuTerrain(const GpuTerrain&) = delete;
+  GpuTerrain& operator=(const GpuTerrain&) = delete;
+  ~GpuTerrain();
+  GLuint vao() const { return vao_; }
+  GLsizei count() const { return count_; }
+
+ private:
+  void release();
+  GLuint vao_ = 0, vbo_ = 0, ibo_ = 0;
+  GLsizei count_ = 0;
+};
+
+// Shading constants shared by the tree shader and impostor baking (so both look the same).
+struct TreeShading {
+  glm::vec3 wood{0.36f, 0.25f, 0.16f};
+  glm::vec3 leaves{0.20f, 0.42f, 0.14f};
+};
+
+class ForestRenderer {
+ public:
+  ForestRenderer() = default;
+  ForestRenderer(const ForestRenderer&) = delete;
+  ForestRenderer& operator=(const ForestRenderer&) = delete;
+  ~ForestRenderer();
+
+  bool init(std::string& error);
+  // Binds fb, clears colour (sky, or transparent for impostor baking) and depth.
+  void begin(const Framebuffer& fb, const glm::mat4& view, const glm::mat4& proj,
+             bool transparent = false);
+  void begin_target(GLuint fbo, int width, int height, const glm::mat4& view,
+                    const glm::mat4& proj, bool transparent);
+  void draw_terrain(const GpuTerrain& terrain);
+  // Uploads all batches' instances once, then two draws (wood, leaves) per batch.
+  void draw_trees(std::span<const TreeBatch> batches);
+  size_t triangles_drawn() const { return triangles_; }
+  const TreeShading& shading() const { return shading_; }
+
+ private:
+  GLuint tree_prog_ = 0, terrain_prog_ = 0;
+  GLuint instance_buf_ = 0;
+  size_t instance_cap_ = 0;
+  glm::mat4 view_proj_{1.0f};
+  size_t triangles_ = 0;
+  TreeShading shading_;
+  std::vector<InstanceGPU> staging_;
+};
+
+}  // namespace canopy::gl
