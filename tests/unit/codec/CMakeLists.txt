@@ -1,0 +1,1 @@
+canopy_test(jpeg_test SOURCES jpeg_test.cpp LIBS canopy_codec)
