@@ -9,7 +9,7 @@
 namespace canopy::gl {
 namespace {
 
-constexpr int kMaxClasses = 4;
+constexpr int kMaxClasses = 6;
 
 constexpr const char* kQuadVertex = R"(#version 450 core
 layout(location = 0) in vec4 i_centre_tint;
@@ -40,7 +40,7 @@ flat in int v_class;
 flat in float v_layer;
 flat in float v_tint;
 flat in float v_alpha;
-uniform sampler2DArray u_tex[4];
+uniform sampler2DArray u_tex[6];
 out vec4 o_colour;
 void main() {
   vec2 dx = dFdx(v_uv), dy = dFdy(v_uv);
@@ -50,7 +50,9 @@ void main() {
     case 0: c = textureGrad(u_tex[0], uvw, dx, dy); break;
     case 1: c = textureGrad(u_tex[1], uvw, dx, dy); break;
     case 2: c = textureGrad(u_tex[2], uvw, dx, dy); break;
-    default: c = textureGrad(u_tex[3], uvw, dx, dy); break;
+    case 3: c = textureGrad(u_tex[3], uvw, dx, dy); break;
+    case 4: c = textureGrad(u_tex[4], uvw, dx, dy); break;
+    default: c = textureGrad(u_tex[5], uvw, dx, dy); break;
   }
   c.rgb *= v_tint;
   c *= v_alpha;
@@ -85,6 +87,17 @@ int mip_levels(int size) {
   return levels;
 }
 
+GLuint make_array(int size, int layers) {
+  GLuint tex = 0;
+  glCreateTextures(GL_TEXTURE_2D_ARRAY, 1, &tex);
+  glTextureStorage3D(tex, mip_levels(size), GL_RGBA8, size, size, layers);
+  glTextureParameteri(tex, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
+  glTextureParameteri(tex, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  glTextureParameteri(tex, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+  glTextureParameteri(tex, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+  return tex;
+}
+
 glm::vec3 rotate_y(const glm::vec3& v, float c, float s) {
   return {c * v.x + s * v.z, v.y, -s * v.x + c * v.z};
 }
@@ -117,6 +130,8 @@ void ImpostorAtlas::release() {
   if (quad_buf_) glDeleteBuffers(1, &quad_buf_);
   textures_.clear();
   depth_.clear();
+  free_.clear();
+  used_.clear();
   fbo_ = quad_prog_ = mip_prog_ = quad_vao_ = quad_buf_ = 0;
 }
 
@@ -135,23 +150,21 @@ size_t ImpostorAtlas::bytes() const {
 bool ImpostorAtlas::init(const std::vector<SizeClass>& classes, std::string& error) {
   release();
   if (classes.empty() || classes.size() > kMaxClasses) {
-    error = "impostor atlas: between 1 and 4 size classes";
+    error = "impostor atlas: between 1 and 6 size classes";
     return false;
   }
   classes_ = classes;
-  for (const SizeClass& c : classes_) {
+  for (SizeClass& c : classes_) {
+    c.max_layers = std::max(c.max_layers, c.layers);
     if (c.size < 8 || (c.size & (c.size - 1)) != 0 || c.layers < 1) {
       error = "impostor atlas: sizes must be powers of two >= 8 with at least one layer";
       return false;
     }
-    GLuint tex = 0;
-    glCreateTextures(GL_TEXTURE_2D_ARRAY, 1, &tex);
-    glTextureStorage3D(tex, mip_levels(c.size), GL_RGBA8, c.size, c.size, c.layers);
-    glTextureParameteri(tex, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
-    glTextureParameteri(tex, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-    glTextureParameteri(tex, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-    glTextureParameteri(tex, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
-    textures_.push_back(tex);
+    textures_.push_back(make_array(c.size, c.layers));
+    std::vector<int> free_layers;
+    for (int l = c.layers - 1; l >= 0; --l) free_layers.push_back(l);
+    free_.push_back(std::move(free_layers));
+    used_.push_back(0);
     GLuint rb = 0;
     glCreateRenderbuffers(1, &rb);
     glNamedRenderbufferStorage(rb, GL_DEPTH_COMPONENT24, c.size, c.size);
@@ -173,6 +186,44 @@ bool ImpostorAtlas::init(const std::vector<SizeClass>& classes, std::string& err
     error = "impostor atlas: GL error while allocating " + std::to_string(bytes() >> 20) + " MiB";
     return false;
   }
+  return true;
+}
+
+Slot ImpostorAtlas::allocate(int size_class) {
+  if (size_class < 0 || size_class >= int(classes_.size())) return {};
+  auto& pool = free_[size_t(size_class)];
+  if (pool.empty() && !grow(size_class)) return {};
+  const int layer = pool.back();
+  pool.pop_back();
+  ++used_[size_t(size_class)];
+  return {size_class, layer};
+}
+
+void ImpostorAtlas::free(Slot slot) {
+  if (!slot.valid() || slot.size_class >= int(classes_.size())) return;
+  free_[size_t(slot.size_class)].push_back(slot.layer);
+  --used_[size_t(slot.size_class)];
+}
+
+int ImpostorAtlas::used(int size_class) const {
+  return size_class >= 0 && size_class < int(used_.size()) ? used_[size_t(size_class)] : 0;
+}
+
+// Doubles a class's array (bounded by max_layers), copying every level of every layer.
+bool ImpostorAtlas::grow(int size_class) {
+  SizeClass& c = classes_[size_t(size_class)];
+  if (c.layers >= c.max_layers) return false;
+  const int layers = std::min(c.max_layers, c.layers * 2);
+  const GLuint bigger = make_array(c.size, layers);
+  for (int level = 0; level < mip_levels(c.size); ++level) {
+    const int s = c.size >> level;
+    glCopyImageSubData(textures_[size_t(size_class)], GL_TEXTURE_2D_ARRAY, level, 0, 0, 0, bigger,
+                       GL_TEXTURE_2D_ARRAY, level, 0, 0, 0, s, s, c.layers);
+  }
+  glDeleteTextures(1, &textures_[size_t(size_class)]);
+  textures_[size_t(size_class)] = bigger;
+  for (int l = layers - 1; l >= c.layers; --l) free_[size_t(size_class)].push_back(l);
+  c.layers = layers;
   return true;
 }
 
@@ -292,7 +343,7 @@ void ImpostorAtlas::draw(std::span<QuadDraw> quads, const glm::mat4& view_proj,
   glUseProgram(quad_prog_);
   glUniformMatrix4fv(glGetUniformLocation(quad_prog_, "u_view_proj"), 1, GL_FALSE,
                      glm::value_ptr(view_proj));
-  const GLint units[kMaxClasses] = {0, 1, 2, 3};
+  const GLint units[kMaxClasses] = {0, 1, 2, 3, 4, 5};
   glUniform1iv(glGetUniformLocation(quad_prog_, "u_tex"), kMaxClasses, units);
   for (int i = 0; i < kMaxClasses; ++i)
     glBindTextureUnit(GLuint(i), textures_[size_t(std::min(i, int(textures_.size()) - 1))]);

@@ -9,8 +9,9 @@
 //   averaging premultiplied colour (mean alpha = covered fraction, so coverage survives
 //   minification). Drawing blends premultiplied quads back to front over the opaque scene.
 // USAGE
-//   ImpostorAtlas atlas; atlas.init({{64, 200}, {128, 120}, {256, 40}}, err);
-//   BakedQuad q = atlas.bake(renderer, mesh, bake_input, slot);   // q is in MODEL space
+//   ImpostorAtlas atlas; atlas.init({{64, 16, 512}, {128, 16, 256}, {256, 8, 64}}, err);
+//   Slot s = atlas.allocate(1);                                   // {-1,-1} when full
+//   BakedQuad q = atlas.bake(renderer, mesh, bake_input, s);      // q is in MODEL space
 //   atlas.draw(quads, view_proj);                                  // after the opaque pass
 // DOES NOT
 //   Decide which slot holds what or when to re-bake (that is the impostor policy's cache and
@@ -32,8 +33,9 @@
 namespace canopy::gl {
 
 struct SizeClass {
-  int size = 0;    // texels per side (power of two)
-  int layers = 0;  // slots in this class
+  int size = 0;        // texels per side (power of two)
+  int layers = 0;      // slots allocated up front
+  int max_layers = 0;  // the array grows (doubling, contents copied) up to this; 0 = layers
 };
 
 struct Slot {
@@ -81,6 +83,10 @@ class ImpostorAtlas {
   bool init(const std::vector<SizeClass>& classes, std::string& error);
   const std::vector<SizeClass>& classes() const { return classes_; }
   size_t bytes() const;                   // texture memory held, mips included
+  // A free layer of `size_class` (growing its array when allowed); invalid Slot when full.
+  Slot allocate(int size_class);
+  void free(Slot slot);
+  int used(int size_class) const;
   static size_t slot_bytes(int size);     // one slot's memory, mips included
 
   BakedQuad bake(ForestRenderer& renderer, const GpuMesh& mesh, const BakeInput& in, Slot slot);
@@ -91,8 +97,11 @@ class ImpostorAtlas {
 
  private:
   void build_mips(Slot slot);
+  bool grow(int size_class);
   void release();
 
+  std::vector<std::vector<int>> free_;  // free layers per class
+  std::vector<int> used_;
   std::vector<SizeClass> classes_;
   std::vector<GLuint> textures_;  // one array texture per class
   std::vector<GLuint> depth_;     // one depth renderbuffer per class (bake target)

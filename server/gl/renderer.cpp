@@ -34,7 +34,9 @@ out vec3 v_normal;
 out vec3 v_model_pos;
 out float v_rel_height;
 out float v_tint;
+out float v_alpha;
 void main() {
+  v_alpha = i_rot_tint.w;
   float c = i_rot_tint.x, s = i_rot_tint.y;
   // Rotation about +Y by yaw (counter-clockwise seen from above).
   vec3 p = vec3(c * a_pos.x + s * a_pos.z, a_pos.y, -s * a_pos.x + c * a_pos.z);
@@ -52,6 +54,7 @@ in vec3 v_normal;
 in vec3 v_model_pos;
 in float v_rel_height;
 in float v_tint;
+in float v_alpha;
 uniform vec3 u_albedo;
 uniform int u_leaves;
 out vec4 o_colour;
@@ -59,6 +62,11 @@ out vec4 o_colour;
 
 constexpr const char* kTreeFragmentMain = R"(
 void main() {
+  // Cross-fades of opaque geometry: screen-door transparency (interleaved gradient noise).
+  if (v_alpha < 0.999) {
+    float ign = fract(52.9829189 * fract(dot(gl_FragCoord.xy, vec2(0.06711056, 0.00583715))));
+    if (ign >= v_alpha) discard;
+  }
   vec3 n = normalize(v_normal);
   if (u_leaves == 1 && !gl_FrontFacing) n = -n;
   vec3 albedo = u_albedo * v_tint;

@@ -1,0 +1,263 @@
+// canopy-bench: drives a camera path offscreen and writes the benchmark report (DESIGN.md).
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <numeric>
+#include <string>
+#include <vector>
+
+#include "app/cli.hpp"
+#include "engine/engine.hpp"
+#include "gl/context.hpp"
+#include "gl/readback.hpp"
+#include "image/image.hpp"
+
+namespace {
+
+using namespace canopy;
+using Clock = std::chrono::steady_clock;
+
+constexpr const char* kUsage = R"(usage: canopy-bench --scene FILE --mode true|impostor --report FILE.json [options]
+
+Drives a camera path over the scene offscreen (headless EGL) and writes a JSON report.
+  --scene FILE            scene file (server/scenes/*.json)
+  --mode true|impostor    true geometry for every tree, or the GREMM impostor engine
+  --report FILE.json      where the report goes (written atomically)
+  --target-fps F          frame-rate target the planner budgets for (default 20)
+  --duration S            seconds of the path to run, tied to the clock (default 60)
+  --fixed-dt S            advance the path by S seconds per frame instead of the clock
+  --width W --height H    frame size (default 800x600)
+  --path NAME|FILE        flythrough (default), orbit, or a keyframe JSON file
+  --seed N                path seed (default: the scene's seed)
+  --planner NAME          gremm (default), threshold (Schaufler 1995), roundrobin
+  --reference-every N     every Nth frame also drawn as true geometry and compared (PSNR)
+  --frames DIR            save frames (and reference/diff images) as PNG into DIR
+  --gl auto|device|surfaceless   EGL platform (default auto)
+  --quiet                 no progress line
+  --help                  this text
+Exit codes: 0 ok, 1 runtime failure, 2 bad usage, 3 file error.)";
+
+struct Options {
+  std::string scene, report, path = "flythrough", frames_dir, planner = "gremm";
+  engine::Mode mode = engine::Mode::Impostor;
+  double target_fps = 20, duration = 60, fixed_dt = 0;
+  long long width = 800, height = 600, reference_every = 0, seed = -1;
+  gl::Platform platform = gl::Platform::Auto;
+  bool quiet = false;
+};
+
+int parse(int argc, char** argv, Options& o) {
+  app::Args a({"scene", "mode", "report", "target-fps", "duration", "fixed-dt", "width", "height",
+               "path", "seed", "planner", "reference-every", "frames", "gl"},
+              {"help", "quiet"});
+  if (!a.parse(argc, argv)) return std::fprintf(stderr, "canopy-bench: %s\n", a.error().c_str()), 2;
+  if (a.has("help")) return std::puts(kUsage), -1;
+  o.scene = a.str("scene", "");
+  o.report = a.str("report", "");
+  if (o.scene.empty() || o.report.empty())
+    return std::fprintf(stderr, "canopy-bench: --scene and --report are required (try --help)\n"), 2;
+  const std::string mode = a.str("mode", "impostor");
+  if (mode == "true") o.mode = engine::Mode::True;
+  else if (mode != "impostor")
+    return std::fprintf(stderr, "canopy-bench: --mode must be true or impostor, not '%s'\n", mode.c_str()), 2;
+  o.path = a.str("path", o.path);
+  o.frames_dir = a.str("frames", "");
+  o.planner = a.str("planner", o.planner);
+  if (o.planner != "gremm" && o.planner != "threshold" && o.planner != "roundrobin")
+    return std::fprintf(stderr, "canopy-bench: --planner must be gremm, threshold or roundrobin\n"), 2;
+  if (!gl::parse_platform(a.str("gl", "auto"), o.platform))
+    return std::fprintf(stderr, "canopy-bench: --gl must be auto, device or surfaceless\n"), 2;
+  o.quiet = a.has("quiet");
+  if (!a.number("target-fps", 0.5, 1000, o.target_fps) || !a.number("duration", 0.01, 86400, o.duration) ||
+      !a.number("fixed-dt", 1e-4, 10, o.fixed_dt) || !a.integer("width", 16, 4096, o.width) ||
+      !a.integer("height", 16, 4096, o.height) ||
+      !a.integer("reference-every", 0, 1000000, o.reference_every) ||
+      !a.integer("seed", 0, (1ll << 53), o.seed))
+    return std::fprintf(stderr, "canopy-bench: %s\n", a.error().c_str()), 2;
+  return 0;
+}
+
+double ms_since(Clock::time_point t) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+}
+
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const double idx = p * double(v.size() - 1);
+  const size_t lo = size_t(std::floor(idx)), hi = size_t(std::ceil(idx));
+  return v[lo] + (v[hi] - v[lo]) * (idx - double(lo));
+}
+
+bool write_json_atomic(const std::string& path, const nlohmann::json& j, std::string& err) {
+  const std::string tmp = path + ".tmp" + std::to_string(::getpid());
+  {
+    std::ofstream f(tmp);
+    if (!f) return err = "cannot write " + path, false;
+    f << j.dump(2) << "\n";
+    if (!f) return err = "cannot write " + path, false;
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) return err = "cannot rename into " + path + ": " + ec.message(), false;
+  return true;
+}
+
+bool save_png(const image::Image& img, const std::string& dir, const char* kind, long long frame) {
+  char name[64];
+  std::snprintf(name, sizeof name, "/%s-%06lld.png", kind, frame);
+  std::string err;
+  if (!image::write_image(img, dir + name, err)) {
+    std::fprintf(stderr, "canopy-bench: %s\n", err.c_str());
+    return false;
+  }
+  return true;
+}
+
+int run(const Options& o) {
+  std::string err;
+  auto forest = engine::Forest::load(o.scene, err);
+  if (!forest) return std::fprintf(stderr, "canopy-bench: %s\n", err.c_str()), 3;
+  impostor::Config cfg;
+  if (forest->spec().impostors.is_object() &&
+      impostor::load_config(forest->spec().impostors, cfg, err) != impostor::ConfigError::none)
+    return std::fprintf(stderr, "canopy-bench: %s: impostors: %s\n", o.scene.c_str(), err.c_str()), 2;
+  cfg.planner = o.planner == "threshold" ? impostor::PlannerKind::threshold
+              : o.planner == "roundrobin" ? impostor::PlannerKind::roundrobin
+                                          : impostor::PlannerKind::gremm;
+  const uint64_t seed = o.seed >= 0 ? uint64_t(o.seed) : forest->spec().seed;
+  auto path = scene::make_path(o.path, forest->layout(), seed);
+  if (!path) return std::fprintf(stderr, "canopy-bench: --path: %s\n", path.error.message.c_str()), 2;
+  if (!o.frames_dir.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(o.frames_dir, ec);
+    if (ec) return std::fprintf(stderr, "canopy-bench: --frames: %s\n", ec.message().c_str()), 3;
+  }
+
+  auto ctx = gl::Context::create({.platform = o.platform, .debug = false});
+  if (!ctx) return std::fprintf(stderr, "canopy-bench: %s\n", ctx.error().c_str()), 1;
+  std::fprintf(stderr, "canopy-bench: %s\n", ctx->describe().c_str());
+  engine::Engine eng(*forest);
+  if (!eng.init(cfg, err)) return std::fprintf(stderr, "canopy-bench: %s\n", err.c_str()), 1;
+  engine::View view = eng.make_view();
+  engine::View ref_view = eng.make_view();
+  const int w = int(o.width), h = int(o.height);
+  gl::Framebuffer fb(w, h), ref_fb(w, h);
+  gl::Readback readback;
+  image::Image frame_img, ref_img;
+  const bool tty = !o.quiet && isatty(STDERR_FILENO);
+
+  std::vector<double> frame_ms, psnr;
+  double excluded_ms = 0, last_frame_ms = 0;  // time spent on references/saving: off the clock
+  long long frames = 0;
+  size_t true_objects = 0, impostor_objects = 0;
+  const Clock::time_point start = Clock::now();
+  for (;;) {
+    const double t_s = o.fixed_dt > 0 ? double(frames) * o.fixed_dt
+                                      : (ms_since(start) - excluded_ms) / 1000.0;
+    if (t_s >= o.duration) break;
+    const Clock::time_point frame_start = Clock::now();
+    double excluded_this = 0;
+    engine::FrameRequest req{path.path->at(t_s), o.mode, float(o.target_fps),
+                             ms_since(start) - excluded_ms, float(last_frame_ms)};
+    const engine::FrameStats s = eng.render(view, req, fb);
+    true_objects += s.true_draws;
+    impostor_objects += s.impostors;
+    if (readback.pending() == 2) readback.finish(frame_img);
+    readback.start(fb);
+    const bool reference = o.reference_every > 0 && frames % o.reference_every == 0;
+    if (reference || !o.frames_dir.empty()) {
+      const Clock::time_point ex = Clock::now();
+      gl::Readback::read_now(fb, frame_img);
+      if (!o.frames_dir.empty()) save_png(frame_img, o.frames_dir, "frame", frames);
+      if (reference) {
+        engine::FrameRequest rr = req;
+        rr.mode = engine::Mode::True;
+        eng.render(ref_view, rr, ref_fb);
+        gl::Readback::read_now(ref_fb, ref_img);
+        psnr.push_back(image::compare(frame_img, ref_img).psnr_db);
+        if (!o.frames_dir.empty()) {
+          save_png(ref_img, o.frames_dir, "reference", frames);
+          save_png(image::diff_image(frame_img, ref_img), o.frames_dir, "diff", frames);
+        }
+      }
+      excluded_this = ms_since(ex);
+      excluded_ms += excluded_this;
+    }
+    ++frames;
+    last_frame_ms = ms_since(frame_start) - excluded_this;  // render + readback of this frame
+    frame_ms.push_back(last_frame_ms);
+    if (tty && frames % 5 == 0)
+      std::fprintf(stderr, "\r[bench %s] %5.1f/%.0f s  frames %lld  fps %5.1f   ", engine::mode_name(o.mode),
+                   t_s, o.duration, frames, 1000.0 / std::max(1e-3, frame_ms.back()));
+  }
+  while (readback.finish(frame_img)) {}
+  if (tty) std::fputc('\n', stderr);
+
+  const double total_s = std::accumulate(frame_ms.begin(), frame_ms.end(), 0.0) / 1000.0;
+  const impostor::MetricsReport m = view.metrics();
+  const impostor::CacheStats cs = view.planner().cache().stats();
+  const bool imp = o.mode == engine::Mode::Impostor;
+  nlohmann::json j;
+  j["mode"] = engine::mode_name(o.mode);
+  j["planner"] = imp ? nlohmann::json(o.planner) : nlohmann::json(nullptr);
+  j["scene"] = o.scene;
+  j["renderer"] = ctx->info().renderer;
+  j["gl_platform"] = gl::platform_name(ctx->info().platform);
+  j["instances"] = forest->instances().size();
+  j["models"] = forest->models().size();
+  j["triangles_per_model"] = forest->triangles_per_model_mean();
+  j["width"] = w;
+  j["height"] = h;
+  j["target_fps"] = o.target_fps;
+  j["duration_s"] = o.fixed_dt > 0 ? double(frames) * o.fixed_dt : o.duration;
+  j["wall_s"] = total_s;
+  j["fixed_dt"] = o.fixed_dt > 0 ? nlohmann::json(o.fixed_dt) : nlohmann::json(nullptr);
+  j["frames"] = frames;
+  j["fps"] = {{"mean", total_s > 0 ? double(frames) / total_s : 0.0},
+              {"median", 1000.0 / std::max(1e-6, percentile(frame_ms, 0.5))}};
+  j["frame_ms"] = {{"p50", percentile(frame_ms, 0.5)}, {"p95", percentile(frame_ms, 0.95)},
+                   {"p99", percentile(frame_ms, 0.99)},
+                   {"max", frame_ms.empty() ? 0.0 : *std::max_element(frame_ms.begin(), frame_ms.end())}};
+  j["true_objects_per_frame"] = frames ? double(true_objects) / double(frames) : 0.0;
+  j["impostors_per_frame"] = frames ? double(impostor_objects) / double(frames) : 0.0;
+  auto or_null = [&](auto v) { return imp ? nlohmann::json(v) : nlohmann::json(nullptr); };
+  j["impostors_displayed"] = or_null(m.impostors_displayed);
+  j["failures"] = or_null(m.failures);
+  j["failure_rate"] = or_null(m.failure_rate);
+  j["pops"] = or_null(m.pops);
+  j["mean_scene_quality"] = or_null(m.mean_scene_quality);
+  j["impostor_renders"] = or_null(m.impostor_renders);
+  j["cache"] = imp ? nlohmann::json{{"entries", cs.entries}, {"bytes", cs.bytes},
+                                    {"budget_bytes", cs.budget_bytes}, {"evictions", cs.evictions},
+                                    {"hits", cs.hits}, {"misses", cs.misses},
+                                    {"texture_bytes_held", eng.atlas_bytes()}}
+                   : nlohmann::json(nullptr);
+  if (psnr.empty()) {
+    j["reference"] = nullptr;
+  } else {
+    j["reference"] = {{"frames_compared", psnr.size()},
+                      {"psnr_db_mean", std::accumulate(psnr.begin(), psnr.end(), 0.0) / double(psnr.size())},
+                      {"psnr_db_min", *std::min_element(psnr.begin(), psnr.end())}};
+  }
+  if (!write_json_atomic(o.report, j, err)) return std::fprintf(stderr, "canopy-bench: %s\n", err.c_str()), 3;
+  std::fprintf(stderr, "canopy-bench: %s %lld frames, %.2f FPS mean, p95 %.1f ms -> %s\n",
+               engine::mode_name(o.mode), frames, j["fps"]["mean"].get<double>(),
+               j["frame_ms"]["p95"].get<double>(), o.report.c_str());
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  const int rc = parse(argc, argv, o);
+  if (rc != 0) return rc < 0 ? 0 : rc;
+  return run(o);
+}

@@ -1,0 +1,264 @@
+#include "engine.hpp"
+
+#include <epoxy/gl.h>
+
+#include <glm/gtc/matrix_transform.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <unordered_map>
+
+#include "impostor/cache.hpp"
+
+namespace canopy::engine {
+namespace {
+
+enum TimerKind : uint32_t { kBake = 0, kTrue = 1, kQuads = 2 };
+
+double now_ms() {
+  return std::chrono::duration<double, std::milli>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+impostor::Camera policy_camera(const scene::Camera& c, int w, int h) {
+  impostor::Camera p;
+  p.position = c.pos;
+  p.forward = c.forward();
+  p.up = c.up();
+  p.vfov_deg = c.fov;
+  p.aspect = float(w) / float(std::max(1, h));
+  p.near_m = kNearPlane;
+  p.width_px = w;
+  p.height_px = h;
+  return p;
+}
+
+constexpr impostor::SlotHandle encode_slot(gl::Slot s) {
+  return (impostor::SlotHandle(s.size_class) << 20 | impostor::SlotHandle(s.layer)) + 1;
+}
+constexpr gl::Slot decode_slot(impostor::SlotHandle h) {
+  return {int((h - 1) >> 20), int((h - 1) & 0xfffff)};
+}
+
+}  // namespace
+
+const char* mode_name(Mode m) { return m == Mode::True ? "true" : "impostor"; }
+
+// The impostor policy's Device, on the shared texture arrays. Per view: it owns the slots
+// that view's cache allocated, the baked quads, and the timer feeding the view's cost model.
+class GlImpostorDevice final : public impostor::Device {
+ public:
+  GlImpostorDevice(Engine& engine, bool queries) : engine_(engine), timer(queries) {}
+  ~GlImpostorDevice() override {
+    for (const auto& [h, q] : quads_) engine_.atlas_.free(decode_slot(h));
+  }
+
+  impostor::SlotHandle allocate(const impostor::SlotSpec& spec) override {
+    const gl::Slot s = engine_.atlas_.allocate(spec.size_class);
+    if (!s.valid()) return impostor::kNoSlot;
+    const impostor::SlotHandle h = encode_slot(s);
+    quads_[h] = gl::BakedQuad{};
+    return h;
+  }
+  void release(impostor::SlotHandle h) override {
+    if (quads_.erase(h)) engine_.atlas_.free(decode_slot(h));
+  }
+  void bake(const impostor::BakeRequest& r, impostor::SlotHandle h) override {
+    auto it = quads_.find(h);
+    if (it == quads_.end()) return;
+    const GpuForest& gpu = *engine_.gpu_;
+    const treegen::Bounds& b = engine_.forest_.models()[r.model].tree.bounds;
+    const int lod = std::clamp(r.lod, 0, gpu.lod_count(r.model) - 1);
+    gl::BakeInput in;
+    in.eye = r.eye_world;
+    in.instance = gpu.instance(r.object);
+    in.radius = b.radius;
+    in.height = b.height;
+    const double t0 = now_ms();
+    timer.begin({kBake, r.model, uint32_t(lod), 1});
+    it->second = engine_.atlas_.bake(engine_.renderer_, gpu.mesh(r.model, lod), in, decode_slot(h));
+    timer.end();
+    bake_cpu_ms += now_ms() - t0;
+    ++bakes;
+  }
+  const gl::BakedQuad* quad(impostor::SlotHandle h) const {
+    auto it = quads_.find(h);
+    return it == quads_.end() ? nullptr : &it->second;
+  }
+
+  Engine& engine_;
+  gl::GpuTimer timer;
+  double bake_cpu_ms = 0;
+  uint32_t bakes = 0;
+
+ private:
+  std::unordered_map<impostor::SlotHandle, gl::BakedQuad> quads_;
+};
+
+View::View(View&&) noexcept = default;
+View& View::operator=(View&&) noexcept = default;
+View::~View() = default;
+
+Engine::Engine(const Forest& forest) : forest_(forest) {}
+Engine::~Engine() = default;
+
+bool Engine::init(const impostor::Config& cfg, std::string& error) {
+  cfg_ = cfg.resolved();
+  gpu_ = std::make_unique<GpuForest>(forest_);
+  if (!renderer_.init(error)) return false;
+  const impostor::Cache sizing(cfg_);
+  GLint max_layers = 256;
+  glGetIntegerv(GL_MAX_ARRAY_TEXTURE_LAYERS, &max_layers);
+  std::vector<gl::SizeClass> classes;
+  for (int c = 0; c < sizing.class_count(); ++c) {
+    const int texels = sizing.texels_of(c);
+    const auto fit = int(std::min<uint64_t>(uint64_t(max_layers),
+                                            sizing.budget_bytes() / gl::ImpostorAtlas::slot_bytes(texels)));
+    const int cap = std::max(1, fit);
+    classes.push_back({texels, std::min(cap, 8), cap});
+  }
+  if (!atlas_.init(classes, error)) return false;
+  const char* renderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
+  const bool software = renderer && std::string(renderer).find("llvmpipe") != std::string::npos;
+  use_queries_ = !software && epoxy_has_gl_extension("GL_ARB_timer_query");
+  return true;
+}
+
+View Engine::make_view() {
+  View v;
+  v.planner_ = std::make_unique<impostor::Planner>(cfg_);
+  for (uint32_t m = 0; m < forest_.models().size(); ++m)
+    v.planner_->set_lod_quality(m, forest_.models()[m].lod_quality);
+  v.metrics_ = std::make_unique<impostor::Metrics>(cfg_);
+  v.device_ = std::make_unique<GlImpostorDevice>(*this, use_queries_);
+  return v;
+}
+
+void Engine::collect_timings(View& view) {
+  impostor::CostModel& cost = view.planner_->cost();
+  view.device_->timer.collect([&](const gl::TimerTag& t, double ms) {
+    switch (t.kind) {
+      case kBake: cost.observe_bake(t.model, int(t.lod), float(ms)); break;
+      case kTrue: cost.observe_true(t.model, int(t.lod), float(ms / std::max(1u, t.count))); break;
+      case kQuads: cost.observe_quads(t.count, float(ms)); break;
+      default: break;
+    }
+  });
+}
+
+void Engine::draw_true(const std::vector<uint32_t>& visible, FrameStats& s) {
+  const size_t models = gpu_->model_count();
+  batch_storage_.assign(models, {});
+  for (uint32_t i : visible) batch_storage_[forest_.instances()[i].model].push_back(gpu_->instance(i));
+  std::vector<gl::TreeBatch> batches;
+  for (uint32_t m = 0; m < models; ++m)
+    if (!batch_storage_[m].empty()) batches.push_back({&gpu_->mesh(m, 0), batch_storage_[m]});
+  renderer_.draw_trees(batches);
+  s.true_draws = uint32_t(visible.size());
+}
+
+void Engine::draw_planned(View& view, const std::vector<uint32_t>& visible, const glm::mat4& vp,
+                          const glm::vec3& eye, FrameStats& s) {
+  const impostor::FramePlan& plan = view.planner_->last_plan();
+  const impostor::Cache& cache = view.planner_->cache();
+  const int max_lods = treegen::kMaxLods;
+  batch_storage_.assign(gpu_->model_count() * size_t(max_lods), {});
+  quads_.clear();
+  auto add = [&](uint32_t object, const impostor::Representation& rep, float alpha) {
+    gl::InstanceGPU inst = gpu_->instance(object);
+    inst.alpha = alpha;
+    const uint32_t model = forest_.instances()[object].model;
+    if (rep.kind == impostor::Kind::true_geometry) {
+      const int lod = std::clamp(rep.lod, 0, gpu_->lod_count(model) - 1);
+      batch_storage_[model * size_t(max_lods) + size_t(lod)].push_back(inst);
+    } else if (rep.kind == impostor::Kind::impostor) {
+      const impostor::CacheEntry* e = cache.get(rep.entry);
+      const gl::BakedQuad* q = e ? view.device_->quad(e->slot) : nullptr;
+      if (!q) return;
+      quads_.push_back(gl::place_quad(*q, inst, forest_.models()[model].tree.bounds.height,
+                                      decode_slot(e->slot)));
+    }
+  };
+  for (const impostor::DrawItem& d : plan.draws) {
+    const bool fading = d.previous.kind != impostor::Kind::none;
+    add(d.object, d.current, fading ? d.blend : 1.0f);
+    if (fading) add(d.object, d.previous, 1.0f - d.blend);
+  }
+  (void)visible;
+  gl::GpuTimer& timer = view.device_->timer;
+  for (uint32_t m = 0; m < gpu_->model_count(); ++m) {
+    for (int lod = 0; lod < gpu_->lod_count(m); ++lod) {
+      const auto& inst = batch_storage_[m * size_t(max_lods) + size_t(lod)];
+      if (inst.empty()) continue;
+      const gl::TreeBatch batch{&gpu_->mesh(m, lod), inst};
+      timer.begin({kTrue, m, uint32_t(lod), uint32_t(inst.size())});
+      renderer_.draw_trees(std::span<const gl::TreeBatch>(&batch, 1));
+      timer.end();
+      s.triangles += gpu_->mesh(m, lod).triangles() * inst.size();
+      s.true_draws += uint32_t(inst.size());
+    }
+  }
+  if (!quads_.empty()) {
+    timer.begin({kQuads, 0, 0, uint32_t(quads_.size())});
+    atlas_.draw(quads_, vp, eye);
+    timer.end();
+    s.triangles += quads_.size() * 2;
+  }
+  s.impostors = plan.impostors;
+}
+
+FrameStats Engine::render(View& view, const FrameRequest& req, const gl::Framebuffer& fb) {
+  FrameStats s;
+  const double t0 = now_ms();
+  collect_timings(view);
+  const float aspect = float(fb.width()) / float(std::max(1, fb.height()));
+  forest_.visible(req.camera, aspect, visible_);
+  s.visible = uint32_t(visible_.size());
+  const glm::mat4 view_m = req.camera.view();
+  const glm::mat4 proj = req.camera.projection(aspect, kNearPlane, kFarPlane);
+
+  if (req.mode == Mode::Impostor) {
+    objects_.clear();
+    for (uint32_t i : visible_) {
+      const scene::Cylinder& c = forest_.cylinders()[i];
+      const scene::Instance& inst = forest_.instances()[i];
+      objects_.push_back({i, inst.model, gpu_->lod_count(inst.model), c.centre, c.radius, c.height,
+                          inst.yaw_deg});
+    }
+    impostor::FrameInput in;
+    in.camera = policy_camera(req.camera, fb.width(), fb.height());
+    in.now_ms = req.now_ms;
+    in.budget_ms = 1000.0f / std::max(0.1f, req.target_fps);
+    in.objects = objects_;
+    in.last_frame_ms = req.last_frame_ms;
+    view.device_->bake_cpu_ms = 0;
+    view.device_->bakes = 0;
+    const double tp = now_ms();
+    const impostor::FramePlan& plan = view.planner_->plan(in, *view.device_);
+    const double plan_total = now_ms() - tp;
+    view.has_plan_ = true;
+    view.metrics_->observe(plan);
+    s.bake_ms = view.device_->bake_cpu_ms;
+    s.plan_ms = std::max(0.0, plan_total - s.bake_ms);
+    s.bakes = uint32_t(plan.bakes.size());
+    s.critical = plan.critical;
+    s.scene_quality = plan.scene_quality;
+  }
+
+  const double td = now_ms();
+  renderer_.begin(fb, view_m, proj);
+  if (gpu_->terrain()) renderer_.draw_terrain(*gpu_->terrain());
+  if (req.mode == Mode::True) {
+    draw_true(visible_, s);
+    s.triangles = renderer_.triangles_drawn();
+  } else {
+    draw_planned(view, visible_, proj * view_m, req.camera.pos, s);
+  }
+  glFinish();  // the frame is complete when render() returns (readback follows)
+  s.draw_ms = now_ms() - td;
+  s.total_ms = now_ms() - t0;
+  return s;
+}
+
+}  // namespace canopy::engine

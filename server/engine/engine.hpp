@@ -1,0 +1,111 @@
+// canopy::engine — one frame: camera in -> cull -> plan -> bake -> draw -> (caller reads back).
+//
+// PURPOSE
+//   Ties the pure-CPU impostor policy (impostor/) to the thin GL layer (gl/) for one Forest.
+//   Engine owns the GL-side resources shared by every viewer (meshes, impostor texture arrays,
+//   renderer); a View holds one viewer's planner (and with it its impostor cache entries),
+//   metrics and cross-frame state. Mode::True draws every visible tree as full geometry (LOD 0)
+//   — the baseline the thesis compares against; Mode::Impostor runs the GREMM frame loop.
+// USAGE
+//   auto ctx = gl::Context::create();  Engine engine(*forest);  engine.init(cfg, err);
+//   View view = engine.make_view(cfg);
+//   gl::Framebuffer fb(800, 600);
+//   FrameStats s = engine.render(view, {camera, Mode::Impostor, 20.0f, now_ms}, fb);
+//   gl::Readback::read_now(fb, image);
+// DOES NOT
+//   Read pixels back, encode, pace, or own a thread. Views are not shared between viewers.
+// THREADING
+//   Render thread only (the GL context's thread); Engine and its Views are used from it alone.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "engine/forest.hpp"
+#include "engine/gpu_forest.hpp"
+#include "gl/impostor_atlas.hpp"
+#include "gl/renderer.hpp"
+#include "gl/timer.hpp"
+#include "impostor/config.hpp"
+#include "impostor/metrics.hpp"
+#include "impostor/planner.hpp"
+
+namespace canopy::engine {
+
+enum class Mode { True, Impostor };
+const char* mode_name(Mode m);
+
+struct FrameRequest {
+  scene::Camera camera;
+  Mode mode = Mode::Impostor;
+  float target_fps = 20.0f;
+  double now_ms = 0.0;
+  float last_frame_ms = 0.0f;  // measured whole-frame time of the previous frame (0 = unknown)
+};
+
+struct FrameStats {
+  double plan_ms = 0, bake_ms = 0, draw_ms = 0, total_ms = 0;
+  uint32_t visible = 0, true_draws = 0, impostors = 0, bakes = 0, critical = 0;
+  size_t triangles = 0;
+  float scene_quality = 1.0f;
+};
+
+class GlImpostorDevice;
+
+class View {
+ public:
+  View(View&&) noexcept;
+  View& operator=(View&&) noexcept;
+  ~View();
+  const impostor::Planner& planner() const { return *planner_; }
+  impostor::MetricsReport metrics() const { return metrics_->report(); }
+  const impostor::FramePlan* last_plan() const { return has_plan_ ? &planner_->last_plan() : nullptr; }
+
+ private:
+  friend class Engine;
+  View() = default;
+  std::unique_ptr<impostor::Planner> planner_;
+  std::unique_ptr<impostor::Metrics> metrics_;
+  std::unique_ptr<GlImpostorDevice> device_;
+  bool has_plan_ = false;
+};
+
+class Engine {
+ public:
+  explicit Engine(const Forest& forest);
+  ~Engine();
+  Engine(const Engine&) = delete;
+  Engine& operator=(const Engine&) = delete;
+
+  // Needs a current GL context. `cfg` is the impostor configuration (from the scene's
+  // "impostors" object or the config file); it sizes the texture arrays.
+  bool init(const impostor::Config& cfg, std::string& error);
+  View make_view();
+  FrameStats render(View& view, const FrameRequest& req, const gl::Framebuffer& fb);
+
+  const Forest& forest() const { return forest_; }
+  const impostor::Config& config() const { return cfg_; }
+  size_t atlas_bytes() const { return atlas_.bytes(); }
+  bool timer_queries() const { return use_queries_; }
+
+ private:
+  friend class GlImpostorDevice;
+  void collect_timings(View& view);
+  void draw_true(const std::vector<uint32_t>& visible, FrameStats& s);
+  void draw_planned(View& view, const std::vector<uint32_t>& visible, const glm::mat4& vp,
+                    const glm::vec3& eye, FrameStats& s);
+
+  const Forest& forest_;
+  impostor::Config cfg_;
+  std::unique_ptr<GpuForest> gpu_;
+  gl::ForestRenderer renderer_;
+  gl::ImpostorAtlas atlas_;
+  bool use_queries_ = false;
+  std::vector<uint32_t> visible_;
+  std::vector<impostor::VisibleObject> objects_;
+  std::vector<std::vector<gl::InstanceGPU>> batch_storage_;  // [model * lods + lod]
+  std::vector<gl::QuadDraw> quads_;
+};
+
+}  // namespace canopy::engine

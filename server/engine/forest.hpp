@@ -1,0 +1,63 @@
+// canopy::engine::Forest — a scene file made real: models, instances, clusters, terrain.
+//
+// PURPOSE
+//   Builds exactly what a scene declares and nothing else: one treegen model (with its LODs)
+//   per species, the placed instances with their bounding cylinders, k-means clusters for
+//   culling, and the terrain heightfield only if the scene has one. CPU only; the GPU copies
+//   live in GpuForest (gpu_forest.hpp).
+// USAGE
+//   std::string err;
+//   auto forest = Forest::load("server/scenes/default.json", err);   // or Forest::from_spec
+//   if (!forest) { fprintf(stderr, "%s\n", err.c_str()); return 1; }
+//   forest->visible(camera, aspect, visible_ids);
+// DOES NOT
+//   Touch GL, decide impostors, or change after construction (it is immutable).
+// THREADING
+//   Immutable once built: const methods may be called from any thread at once.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "scene/culling.hpp"
+#include "scene/layout.hpp"
+#include "scene/scene.hpp"
+#include "treegen/treegen.hpp"
+
+namespace canopy::engine {
+
+inline constexpr float kNearPlane = 0.1f;
+inline constexpr float kFarPlane = 5000.0f;
+
+struct Model {
+  std::string species;  // the scene's species name
+  treegen::Tree tree;   // lods[0] finest
+  std::vector<float> lod_quality;  // per LOD: triangles(lod) / triangles(0), in (0,1]
+};
+
+class Forest {
+ public:
+  static std::unique_ptr<Forest> load(const std::string& scene_path, std::string& error);
+  static std::unique_ptr<Forest> from_text(const std::string& scene_json, std::string& error);
+  static std::unique_ptr<Forest> from_spec(const scene::SceneSpec& spec, std::string& error);
+
+  const scene::SceneSpec& spec() const { return layout_.spec; }
+  const scene::Layout& layout() const { return layout_; }
+  const std::vector<Model>& models() const { return models_; }
+  const std::vector<scene::Instance>& instances() const { return layout_.placement.instances; }
+  const std::vector<scene::Cylinder>& cylinders() const { return layout_.placement.cylinders; }
+  size_t triangles_per_model_mean() const;
+  // Visible instance indices (ascending), conservative culling through the clusters.
+  void visible(const scene::Camera& cam, float aspect, std::vector<uint32_t>& out) const;
+  // Per-instance albedo tint in [0.85, 1.15], a fixed hash of the instance index.
+  static float tint_of(uint32_t instance);
+
+ private:
+  Forest() = default;
+  scene::Layout layout_;
+  std::vector<Model> models_;
+  std::unique_ptr<scene::Culler> culler_;
+};
+
+}  // namespace canopy::engine

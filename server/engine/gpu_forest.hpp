@@ -1,0 +1,29 @@
+// canopy::engine::GpuForest — the GPU copies of a Forest: one GpuMesh per model LOD, the
+// per-instance attributes, and the terrain mesh if the scene draws one. Render thread only.
+#pragma once
+
+#include <vector>
+
+#include "engine/forest.hpp"
+#include "gl/mesh.hpp"
+#include "gl/renderer.hpp"
+
+namespace canopy::engine {
+
+class GpuForest {
+ public:
+  explicit GpuForest(const Forest& forest);
+  const gl::GpuMesh& mesh(uint32_t model, int lod) const { return meshes_[model][size_t(lod)]; }
+  int lod_count(uint32_t model) const { return int(meshes_[model].size()); }
+  const gl::InstanceGPU& instance(uint32_t i) const { return instances_[i]; }
+  const gl::GpuTerrain* terrain() const { return has_terrain_ ? &terrain_ : nullptr; }
+  size_t model_count() const { return meshes_.size(); }
+
+ private:
+  std::vector<std::vector<gl::GpuMesh>> meshes_;  // [model][lod]
+  std::vector<gl::InstanceGPU> instances_;
+  gl::GpuTerrain terrain_;
+  bool has_terrain_ = false;
+};
+
+}  // namespace canopy::engine
