@@ -21,7 +21,7 @@ build=(
   clang libclang-rt-14-dev                               # libFuzzer + sanitizer runtimes
 )
 tools=(
-  chromium nginx-light curl python3 procps
+  chromium nginx-light curl python3 procps gnuplot-nox   # gnuplot: benchmark plots
 )
 # Node.js may come from another source (NodeSource bundles npm and conflicts with Debian's npm):
 # take Debian's only when the command is missing.

@@ -95,6 +95,11 @@ GLuint make_array(int size, int layers) {
   glTextureParameteri(tex, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
   glTextureParameteri(tex, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
   glTextureParameteri(tex, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+  // Impostor quads are usually tall and narrow on screen while the texture is square: the
+  // footprint is anisotropic, and isotropic mip selection would blur along the long axis.
+  if (epoxy_has_gl_extension("GL_ARB_texture_filter_anisotropic") ||
+      epoxy_has_gl_extension("GL_EXT_texture_filter_anisotropic"))
+    glTextureParameterf(tex, GL_TEXTURE_MAX_ANISOTROPY_EXT, 8.0f);
   return tex;
 }
 

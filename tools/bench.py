@@ -1,0 +1,188 @@
+#!/usr/bin/env python3
+"""./canopy bench: the standard benchmark runs, as tables (and plots) of canopy-bench reports.
+
+  ./canopy bench                 short standard set: thesis scenes, true vs impostored
+  ./canopy bench --trade         target-FPS sweep on one scene: achieved FPS vs failure rate
+                                 and PSNR, true rendering alongside (table + PNG plot)
+  ./canopy bench --planners      gremm vs threshold vs roundrobin on one scene
+  ./canopy bench --thesis        the thesis's result tables (GREMM.md section 11) re-run
+
+Options: --duration S (impostored runs; true runs use min(S, 10)), --scene FILE, --out DIR
+(reports, tables, plots; default build/bench), --width/--height, --reference-every N.
+Every number comes from a canopy-bench report written in this run.
+"""
+import argparse
+import json
+import os
+import platform
+import subprocess
+import sys
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+BENCH = os.path.join(ROOT, "build", "bin", "canopy-bench")
+SCENES = os.path.join(ROOT, "server", "scenes")
+
+
+def run(args, scene, mode, target, duration, extra=()):
+    tag = "-".join([os.path.basename(scene).replace(".json", ""), mode, "%gfps" % target] +
+                   [e.lstrip("-") for e in extra])
+    report = os.path.join(args.out, tag + ".json")
+    cmd = [BENCH, "--scene", scene, "--mode", mode, "--target-fps", str(target),
+           "--duration", str(duration), "--width", str(args.width), "--height", str(args.height),
+           "--report", report, "--quiet"]
+    if mode == "impostor" and args.reference_every:
+        cmd += ["--reference-every", str(args.reference_every)]
+    cmd += list(extra)
+    print("  $ " + " ".join(os.path.relpath(c, ROOT) if c.startswith(ROOT) else c for c in cmd),
+          file=sys.stderr, flush=True)
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+    with open(report) as f:
+        return json.load(f)
+
+
+def fmt(v, spec="%.1f"):
+    return "-" if v is None else spec % v
+
+
+def row_pair(scene, target, t, i):
+    ref = i.get("reference") or {}
+    ratio = i["fps"]["mean"] / t["fps"]["mean"] if t["fps"]["mean"] else float("nan")
+    return ("| %s | %d | %g | %s | %s | %s | %s | %s | %s |" % (
+        os.path.basename(scene).replace(".json", ""), i["instances"], target,
+        fmt(t["fps"]["mean"], "%.2f"), fmt(i["fps"]["mean"], "%.2f"), fmt(ratio, "%.1fx"),
+        fmt(100 * i["failure_rate"], "%.2f %%"), fmt(ref.get("psnr_db_mean")),
+        fmt(i["mean_scene_quality"], "%.2f")))
+
+
+HEADER = ("| scene | instances | target FPS | true FPS | impostored FPS | ratio | failure rate |"
+          " PSNR mean (dB) | scene quality |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+
+
+def machine():
+    cpu = "unknown CPU"
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    return "%s, %d cores, %s" % (cpu, os.cpu_count() or 0, platform.platform())
+
+
+def pairs(args, runs):
+    lines = [HEADER]
+    true_cache = {}
+    for scene, target in runs:
+        if scene not in true_cache:
+            true_cache[scene] = run(args, scene, "true", target, min(args.duration, 10))
+        imp = run(args, scene, "impostor", target, args.duration)
+        lines.append(row_pair(scene, target, true_cache[scene], imp))
+        print(lines[-1], flush=True)
+    renderer = next(iter(true_cache.values()))["renderer"] if true_cache else "?"
+    return lines, renderer
+
+
+def standard(args):
+    runs = [(os.path.join(SCENES, "thesis-23k-160.json"), 20),
+            (os.path.join(SCENES, "thesis-4k-1280.json"), 20)]
+    lines, renderer = pairs(args, runs)
+    print("\n" + "\n".join(lines) + "\n\nrenderer: %s; machine: %s" % (renderer, machine()))
+
+
+def thesis(args):
+    s = lambda n: os.path.join(SCENES, n + ".json")
+    runs = [(s("thesis-23k-%d" % n), 20) for n in (20, 40, 80, 160)]
+    runs += [(s("thesis-23k-160"), 10), (s("thesis-23k-320"), 10)]
+    runs += [(s("thesis-23k-80"), 40), (s("thesis-23k-160"), 40)]
+    runs += [(s("thesis-4k-%d" % n), 20) for n in (160, 640, 1280)]
+    runs += [(s("thesis-4k-1280"), 10), (s("thesis-4k-2560"), 10)]
+    runs += [(s("thesis-mix-%d" % n), 15) for n in (1, 8, 16)]
+    lines, renderer = pairs(args, runs)
+    out = os.path.join(args.out, "thesis-tables.md")
+    with open(out, "w") as f:
+        f.write("Renderer: %s\n\nMachine: %s\n\n%s\n" % (renderer, machine(), "\n".join(lines)))
+    print("\n".join(lines) + "\n\nwritten: " + os.path.relpath(out, ROOT))
+
+
+def trade(args):
+    scene = args.scene or os.path.join(SCENES, "thesis-23k-160.json")
+    targets = [5, 10, 20, 30, 40, 60]
+    t = run(args, scene, "true", 20, min(args.duration, 10))
+    rows = []
+    for target in targets:
+        i = run(args, scene, "impostor", target, args.duration)
+        ref = i.get("reference") or {}
+        rows.append((target, i["fps"]["mean"], 100 * i["failure_rate"], ref.get("psnr_db_mean"),
+                     i["mean_scene_quality"]))
+    table = ["| target FPS | achieved FPS | failure rate (%) | PSNR mean (dB) | scene quality |",
+             "| --- | --- | --- | --- | --- |"]
+    table += ["| %g | %.2f | %.2f | %s | %.2f |" % (r[0], r[1], r[2], fmt(r[3]), r[4]) for r in rows]
+    table.append("| true geometry | %.2f | 0 | (reference) | 1.00 |" % t["fps"]["mean"])
+    base = os.path.join(args.out, "trade")
+    with open(base + ".dat", "w") as f:
+        f.write("# target achieved_fps failure_pct psnr_db\n")
+        for r in rows:
+            f.write("%g %.4f %.4f %s\n" % (r[0], r[1], r[2], "NaN" if r[3] is None else "%.3f" % r[3]))
+    with open(base + ".md", "w") as f:
+        f.write("Scene: %s, %dx%d, renderer %s\n\n%s\n" % (os.path.relpath(scene, ROOT), args.width,
+                                                           args.height, t["renderer"], "\n".join(table)))
+    gp = """set terminal pngcairo size 900,540 font ',11'
+set output '%s.png'
+set title 'Speed/accuracy trade: %s (true geometry: %.2f FPS)'
+set xlabel 'achieved frame rate (FPS)'
+set ylabel 'failure rate (%%)'
+set y2label 'PSNR vs true geometry (dB)'
+set ytics nomirror
+set y2tics
+set grid
+set key top left
+plot '%s.dat' using 2:3 with linespoints lw 2 pt 7 title 'failure rate', \\
+     '' using 2:4 axes x1y2 with linespoints lw 2 pt 5 title 'PSNR', \\
+     '' using 2:3:(sprintf('%%g', $1)) with labels offset 0,1 notitle
+""" % (base, os.path.basename(scene), t["fps"]["mean"], base)
+    subprocess.run(["gnuplot"], input=gp.encode(), check=True)
+    print("\n".join(table) + "\n\nwritten: %s.md, %s.png" % (os.path.relpath(base, ROOT),
+                                                             os.path.relpath(base, ROOT)))
+
+
+def planners(args):
+    scene = args.scene or os.path.join(SCENES, "thesis-23k-160.json")
+    table = ["| planner | achieved FPS | failure rate (%) | pops | PSNR mean (dB) | bakes |",
+             "| --- | --- | --- | --- | --- | --- |"]
+    for p in ("gremm", "threshold", "roundrobin"):
+        i = run(args, scene, "impostor", 20, args.duration, ["--planner", p])
+        ref = i.get("reference") or {}
+        table.append("| %s | %.2f | %.2f | %d | %s | %d |" % (
+            p, i["fps"]["mean"], 100 * i["failure_rate"], i["pops"], fmt(ref.get("psnr_db_mean")),
+            i["impostor_renders"]))
+        print(table[-1], flush=True)
+    print("\n".join(table))
+
+
+def main():
+    ap = argparse.ArgumentParser(prog="./canopy bench", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    g = ap.add_mutually_exclusive_group()
+    g.add_argument("--trade", action="store_true")
+    g.add_argument("--planners", action="store_true")
+    g.add_argument("--thesis", action="store_true")
+    ap.add_argument("--duration", type=float, default=20)
+    ap.add_argument("--scene")
+    ap.add_argument("--out", default=os.path.join(ROOT, "build", "bench"))
+    ap.add_argument("--width", type=int, default=800)
+    ap.add_argument("--height", type=int, default=600)
+    ap.add_argument("--reference-every", type=int, default=10)
+    args = ap.parse_args()
+    if not os.access(BENCH, os.X_OK):
+        sys.exit("bench: %s is not built (run ./canopy build)" % BENCH)
+    os.makedirs(args.out, exist_ok=True)
+    t0 = time.time()
+    (trade if args.trade else planners if args.planners else thesis if args.thesis else standard)(args)
+    print("(%.0f s)" % (time.time() - t0), file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()
