@@ -157,6 +157,7 @@ int run(const Options& o) {
   double excluded_ms = 0, last_frame_ms = 0;  // time spent on references/saving: off the clock
   long long frames = 0;
   size_t true_objects = 0, impostor_objects = 0;
+  double sum_plan = 0, sum_bake = 0, sum_draw = 0, sum_bakes = 0, sum_critical = 0;
   const Clock::time_point start = Clock::now();
   for (;;) {
     const double t_s = o.fixed_dt > 0 ? double(frames) * o.fixed_dt
@@ -168,6 +169,11 @@ int run(const Options& o) {
                              ms_since(start) - excluded_ms, float(last_frame_ms)};
     const engine::FrameStats s = eng.render(view, req, fb);
     true_objects += s.true_draws;
+    sum_plan += s.plan_ms;
+    sum_bake += s.bake_ms;
+    sum_draw += s.draw_ms;
+    sum_bakes += s.bakes;
+    sum_critical += s.critical;
     impostor_objects += s.impostors;
     if (readback.pending() == 2) readback.finish(frame_img);
     readback.start(fb);
@@ -227,6 +233,9 @@ int run(const Options& o) {
                    {"max", frame_ms.empty() ? 0.0 : *std::max_element(frame_ms.begin(), frame_ms.end())}};
   j["true_objects_per_frame"] = frames ? double(true_objects) / double(frames) : 0.0;
   j["impostors_per_frame"] = frames ? double(impostor_objects) / double(frames) : 0.0;
+  const double nf = double(std::max(1ll, frames));
+  j["breakdown_ms"] = {{"plan", sum_plan / nf}, {"bake", sum_bake / nf}, {"draw", sum_draw / nf},
+                       {"bakes_per_frame", sum_bakes / nf}, {"critical_per_frame", sum_critical / nf}};
   auto or_null = [&](auto v) { return imp ? nlohmann::json(v) : nlohmann::json(nullptr); };
   j["impostors_displayed"] = or_null(m.impostors_displayed);
   j["failures"] = or_null(m.failures);
