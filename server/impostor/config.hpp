@@ -1,0 +1,112 @@
+// impostor/config.hpp — every weight and threshold of the GREMM policy, in one struct.
+//
+// Usage: fill what you care about (or load it from JSON with load_config), then call
+// resolved() once; every component of the module takes a resolved Config.
+//
+// Rules: a field left at 0 means "use the default" (listed next to each field). Fields marked
+// [off] also accept a negative value meaning "switch this off" (resolved() turns it into 0),
+// e.g. wr = -1 disables the random importance term, cache_mb = -1 gives a zero-size cache.
+// JSON keys are the field names (snake_case); unknown keys, wrong types and out-of-range
+// values are rejected with a named error code and a one-line message.
+//
+// Does NOT: read files (the caller parses JSON), or validate a Config built in code (resolved()
+// clamps such values into range instead). Thread-safety: plain data.
+#pragma once
+
+#include <cstdint>
+#include <nlohmann/json_fwd.hpp>
+#include <string>
+
+namespace canopy::impostor {
+
+enum class PlannerKind : std::uint8_t {
+  gremm,       // budgeted greedy benefit/time plan (GREMM.md §8) — the default
+  threshold,   // Schaufler 1995: re-render as soon as the error passes a threshold, no budget
+  roundrobin,  // a fixed number of refreshes per frame, objects in turn
+};
+
+struct Config {
+  // --- importance, eq 5.1-5.5 -----------------------------------------------------------
+  float wp = 0;                // weight of the primary view                       (default 1)
+  float ws = 0;                // weight of the dead-reckoned secondary view [off] (default 0.5)
+  float wr = 0;                // weight of the random term [off]                  (default 0.05)
+  float ks = 0;                // weight of apparent size in g                     (default 1)
+  float kf = 0;                // weight of foreground (dn/d) in g [off]           (default 0.5)
+  float kc = 0;                // weight of horizontal centring in g [off]         (default 0.5)
+  float dead_reckoning_k = 0;  // secondary view = now + k*(now - prev), frames (default 4)
+  int seed = 0;                // seed of the random importance term (default 1)
+
+  // --- learned cost, eq 5.6 (milliseconds) ------------------------------------------------
+  float cost_ema_k = 0;       // learning rate k of the EMA                    (default 0.2)
+  float initial_bake_ms = 0;  // cost of one impostor bake before any sample    (default 2)
+  float initial_true_ms = 0;  // cost of drawing one object true, before samples (default 1)
+  float initial_quad_ms = 0;  // cost of drawing one impostor quad              (default 0.002)
+
+  // --- quality, eq 5.7-5.18 ---------------------------------------------------------------
+  float w_dir = 0;             // weight of the view-direction aspect (5.9)    (default 1)
+  float w_persp = 0;           // weight of the perspective aspect (5.12) [off] (default 0.5)
+  float w_lod = 0;             // weight of the LOD aspect (5.14) [off]         (default 0.5)
+  float w_res = 0;             // weight of the resolution aspect (5.18) [off]  (default 0.5)
+  float k_dir_deg = 0;         // largest tolerated view-direction angle, degrees (default 20)
+  float k_persp = 0;           // largest tolerated perspective error, metres     (default 1)
+  float cmin = 0;              // scene quality: weight of the worst object [off]   (default 0.25)
+  float cmax = 0;              // scene quality: weight of the best object [off]    (default 0.25)
+  float cmean = 0;             // scene quality: weight of the importance-weighted mean (default 1)
+  float lod_quality_step = 0;  // LOD n quality = step^n unless the model says (default 0.7)
+
+  // --- critical objects -------------------------------------------------------------------
+  float critical_threshold = 0;        // importance above this -> true geometry (default 0.7)
+  float critical_distance_factor = 0;  // camera within factor*c -> true (>= 1) (default 1.25)
+
+  // --- cache, §7 ----------------------------------------------------------------------------
+  float c1 = 0;             // usage weight of n_this              (default 1)
+  float c2 = 0;             // usage weight of n_last [off]        (default 1)
+  float c3 = 0;             // usage weight of n_hist [off]        (default 0.5)
+  float k_hist = 0;         // n_hist = k_hist*n_hist + n_last, in (0,1) (default 0.5)
+  float default_usage = 0;  // n_hist of a freshly inserted impostor     (default 4)
+  float cache_mb = 0;       // texture memory budget, MiB [off = zero-size cache] (default 64)
+  int min_texels = 0;       // smallest texture size class (square, power of two) (default 32)
+  int max_texels = 0;       // largest texture size class, rmax of eq 5.18 (default 512)
+  int max_impostors = 0;    // hard cap on entries, all models together (default 4096)
+  float index_bin_deg = 0;  // angular size of the direction index bins (default = k_dir_deg)
+
+  // --- planning, §8 -------------------------------------------------------------------------
+  PlannerKind planner = PlannerKind::gremm;
+  float carry_max_fraction = 0;  // carried time bounded by this * frame budget [off] (default 0.5)
+  int min_bakes_per_frame = 0;   // never starve: bakes forced per frame [off]        (default 1)
+  int max_bakes_per_frame = 0;   // safety cap on bakes in one frame                  (default 64)
+  int roundrobin_per_frame = 0;  // roundrobin baseline: refreshes per frame          (default 2)
+  float threshold_error = 0;     // threshold baseline: re-render when 1-q > this     (default 0.25)
+  float overhead_ema_k = 0;      // EMA rate of the planner's own measured overhead   (default 0.2)
+  bool ignore_overhead = false;  // true: do not charge the planner's own time (tests only)
+
+  // --- transitions and metrics ------------------------------------------------------------
+  float transition_ms = 0;      // cross-fade time between representations [off] (default 250)
+  float failure_angle_deg = 0;  // impostor failure / pop angle, GREMM §10  (default 18)
+
+  // Every 0 replaced by its default, every [off] negative by 0, everything clamped into range.
+  // Idempotent: resolving a resolved Config returns it unchanged.
+  [[nodiscard]] Config resolved() const;
+  bool is_resolved = false;  // set by resolved(); not a JSON key
+};
+
+enum class ConfigError : std::uint8_t {
+  none,
+  not_an_object,
+  unknown_key,
+  wrong_type,
+  out_of_range
+};
+
+// One-line text for an error code (for logs; tests assert the code).
+const char* config_error_name(ConfigError e);
+
+// Reads the keys present in `j` into `out` (keys absent keep their current value). On error
+// returns the code, fills `error` with a one-line message naming the key, and leaves `out`
+// unchanged.
+ConfigError load_config(const nlohmann::json& j, Config& out, std::string& error);
+
+// The resolved configuration as JSON (every key, with its effective value).
+nlohmann::json config_to_json(const Config& c);
+
+}  // namespace canopy::impostor

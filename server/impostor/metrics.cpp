@@ -1,0 +1,49 @@
+#include "impostor/metrics.hpp"
+
+#include <glm/trigonometric.hpp>
+
+#include "impostor/geometry.hpp"
+
+namespace canopy::impostor {
+
+Metrics::Metrics(const Config& cfg) : angle_rad_(glm::radians(cfg.resolved().failure_angle_deg)) {}
+
+void Metrics::observe(const FramePlan& plan) {
+  ++r_.frames;
+  quality_sum_ += static_cast<double>(plan.scene_quality);
+  r_.impostor_renders += plan.bakes.size();
+  for (const DrawItem& d : plan.draws) {
+    Seen now;
+    now.frame = plan.frame;
+    now.impostor = d.current.kind == Kind::impostor;
+    now.entry = d.current.entry;
+    now.vr = d.render_dir_model;
+    // Same tolerance as the angle test in quality: compare angles, acos clamped.
+    now.over = now.impostor &&
+               angle_between(d.view_dir_model, d.render_dir_model) >= angle_rad_ * (1.0f - 1e-6f);
+    if (now.impostor) ++r_.impostors_displayed;
+    auto it = seen_.find(d.object);
+    if (it != seen_.end()) {
+      const Seen& before = it->second;
+      const bool consecutive = before.frame + 1 == plan.frame && before.impostor && now.impostor;
+      if (consecutive && before.over && now.over) ++r_.failures;
+      if (consecutive && before.entry != now.entry &&
+          angle_between(before.vr, now.vr) >= angle_rad_ * (1.0f - 1e-6f)) {
+        ++r_.pops;
+      }
+      it->second = now;
+    } else {
+      seen_.emplace(d.object, now);
+    }
+  }
+  r_.failure_rate = r_.impostors_displayed ? static_cast<double>(r_.failures) /
+                                                 static_cast<double>(r_.impostors_displayed)
+                                           : 0.0;
+  r_.mean_scene_quality = quality_sum_ / static_cast<double>(r_.frames);
+}
+
+MetricsReport Metrics::report() const {
+  return r_;
+}
+
+}  // namespace canopy::impostor

@@ -1,0 +1,599 @@
+#include "impostor/planner.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <glm/geometric.hpp>
+#include <glm/trigonometric.hpp>
+
+#include "impostor/importance.hpp"
+#include "impostor/quality.hpp"
+
+namespace canopy::impostor {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+float ms_since(Clock::time_point t0) {
+  return std::chrono::duration<float, std::milli>(Clock::now() - t0).count();
+}
+
+constexpr std::uint32_t kMaxObjects = 1u << 21;  // per-object state is a dense array
+constexpr float kHysteresis =
+    0.02f;  // keep the displayed impostor unless another is this much better
+constexpr float kMinGain = 0.002f;  // q_new - q_old below this is rounding, not an improvement
+
+bool finite3(glm::vec3 v) {
+  return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
+}
+
+float finite_or(float v, float fallback) {
+  return std::isfinite(v) ? v : fallback;
+}
+
+}  // namespace
+
+struct Planner::Work {
+  const VisibleObject* o = nullptr;
+  float tau = 0.0f;
+  float d = 0.0f;
+  float c = 0.0f;
+  float ri_star = 0.0f;
+  float est_ms = 0.0f;  // draw cost as analysed (before bakes)
+  glm::vec3 vo{0.0f, 0.0f, 1.0f};
+  int lods = 1;
+  bool critical = false;
+  bool chosen = false;
+  bool baked = false;
+  Fit fit;
+};
+
+struct Planner::Option {
+  float ratio = 0.0f;
+  float benefit = 0.0f;
+  float time = 0.0f;
+  float q_new = 0.0f;
+  std::uint32_t work = 0;
+  int lod = 0;
+};
+
+struct Planner::ObjState {
+  Representation cur;
+  Representation prev;
+  double since_ms = 0.0;
+  std::uint64_t last_frame = 0;
+  float yaw = 0.0f;
+  float cs = 1.0f;
+  float sn = 0.0f;
+  bool yaw_valid = false;
+};
+
+Planner::Planner(const Config& cfg) : cfg_(cfg.resolved()), cost_(cfg_), cache_(cfg_) {
+  for (int lod = 0; lod < CostModel::kMaxLods; ++lod) {
+    default_lod_quality_[static_cast<std::size_t>(lod)] = lod_quality(lod, cfg_.lod_quality_step);
+  }
+}
+
+Planner::~Planner() = default;
+
+void Planner::set_lod_quality(std::uint32_t model, std::vector<float> q) {
+  if (model >= (1u << 20)) return;
+  if (model >= lod_quality_.size()) lod_quality_.resize(model + 1);
+  for (float& v : q) v = std::isfinite(v) ? std::clamp(v, 0.0f, 1.0f) : 1.0f;
+  lod_quality_[model] = std::move(q);
+}
+
+float Planner::lod_quality_of(std::uint32_t model, int lod) const {
+  if (model < lod_quality_.size() && lod >= 0 &&
+      static_cast<std::size_t>(lod) < lod_quality_[model].size()) {
+    return lod_quality_[model][static_cast<std::size_t>(lod)];
+  }
+  return default_lod_quality_[static_cast<std::size_t>(
+      std::clamp(lod, 0, CostModel::kMaxLods - 1))];
+}
+
+void Planner::reset(Device& dev) {
+  cache_.clear(dev);
+  states_.clear();
+  has_prev_ = false;
+  rr_started_ = false;
+  last_carry_out_ = 0.0f;
+}
+
+Planner::ObjState* Planner::state_of(std::uint32_t object) {
+  if (object >= kMaxObjects) return nullptr;
+  if (object >= states_.size())
+    states_.resize(std::max<std::size_t>(object + 1, states_.size() * 2));
+  return &states_[object];
+}
+
+FitQuery Planner::query_of(const Work& w) const {
+  return FitQuery{w.o->model, w.vo, w.d, w.c, w.ri_star};
+}
+
+// --- analysis: importance, critical objects, best cached impostor ------------------------------
+
+void Planner::analyse_one(const VisibleObject& o, Work& w) {
+  w = Work{};
+  w.o = &o;
+  w.lods = std::clamp(o.lod_count, 1, CostModel::kMaxLods);
+  const Cylinder cyl{o.centre, std::max(finite_or(o.radius, 0.0f), 0.0f),
+                     std::max(finite_or(o.height, 0.0f), 0.0f)};
+  if (!finite3(o.centre)) {
+    w.critical = true;  // garbage position: draw it as it is, never plan for it
+    w.est_ms = cost_.true_ms(o.model, 0);
+    return;
+  }
+  w.c = bounding_c(cyl);
+  const glm::vec3 to_viewer = cam_.position - cyl.centre;
+  w.d = std::max(glm::length(to_viewer), 0.0f);
+  if (!std::isfinite(w.d)) w.d = 3.0e38f;
+  const glm::vec3 vo_world =
+      w.d > 1e-12f && w.d < 3.0e38f ? to_viewer / w.d : glm::vec3(0.0f, 0.0f, 1.0f);
+  ObjState* st = state_of(o.object);
+  const float yaw = finite_or(o.yaw_deg, 0.0f);
+  if (st && (!st->yaw_valid || st->yaw != yaw)) {
+    st->yaw = yaw;
+    st->cs = std::cos(glm::radians(yaw));
+    st->sn = std::sin(glm::radians(yaw));
+    st->yaw_valid = true;
+  }
+  if (st) {  // world_to_model with the cached rotation (inverse of +yaw about +Y)
+    w.vo = {vo_world.x * st->cs - vo_world.z * st->sn, vo_world.y,
+            vo_world.x * st->sn + vo_world.z * st->cs};
+  } else {
+    w.vo = world_to_model(vo_world, yaw);
+  }
+  const float g1 = view_importance(cfg_, cam_, cyl);
+  const float g2 = sec_differs_ ? view_importance(cfg_, sec_cam_, cyl) : g1;
+  const float rnd =
+      cfg_.wr > 0.0f ? random01(static_cast<std::uint64_t>(cfg_.seed), frame_, o.object) : 0.0f;
+  w.tau = importance(cfg_, g1, g2, rnd);
+  w.critical = w.tau > cfg_.critical_threshold || inside_cylinder(cyl, cam_.position) ||
+               w.d <= w.c * cfg_.critical_distance_factor;
+  w.ri_star =
+      optimal_texels(cam_.width_px, std::max(2.0f * cyl.radius, cyl.height), w.d, cam_.tan_half_h);
+  if (w.critical) {
+    finish_analysis(w, st);
+    return;
+  }
+  FitQuery q = query_of(w);
+  const bool shown = st && st->last_frame + 1 == frame_ && st->cur.kind == Kind::impostor;
+  if (shown && g1 == 0.0f && g2 == 0.0f) {
+    // Outside both the view and the dead-reckoned view: nobody sees it, so it keeps its
+    // impostor (quality re-evaluated) without a search. Anything coming into view is searched.
+    const float q_cur = cache_.quality_of(st->cur.entry, q);
+    if (q_cur > 0.0f) {
+      w.fit = Fit{st->cur.entry, q_cur};
+      finish_analysis(w, st);
+      return;
+    }
+  }
+  if (shown) {  // hysteresis: keep the impostor on screen unless another is clearly better
+    q.hint = st->cur.entry;
+    q.hint_margin = kHysteresis;
+  }
+  w.fit = cache_.best_fit(q);
+  finish_analysis(w, st);
+}
+
+// Protects what the object shows (its best fit, and what it fades from) before any eviction can
+// happen, and estimates what drawing it will cost as things stand.
+void Planner::finish_analysis(Work& w, const ObjState* st) {
+  Representation r{Kind::true_geometry, w.critical ? 0 : w.lods - 1, kNoEntry};
+  if (!w.critical && w.fit.id != kNoEntry) {
+    cache_.protect(w.fit.id);
+    r = {Kind::impostor, 0, w.fit.id};
+  }
+  w.est_ms = draw_cost(r, w.o->model);
+  if (!st || st->last_frame + 1 != frame_) return;
+  if (st->cur.kind == Kind::impostor) cache_.protect(st->cur.entry);
+  if (st->prev.kind == Kind::impostor) cache_.protect(st->prev.entry);
+  if (st->prev.kind != Kind::none &&
+      now_ms_ - st->since_ms < static_cast<double>(cfg_.transition_ms)) {
+    w.est_ms += draw_cost(st->prev, w.o->model);
+  }
+}
+
+float Planner::analyse(const FrameInput& in) {
+  work_.resize(in.objects.size());
+  const bool gremm = cfg_.planner == PlannerKind::gremm;
+  if (gremm) begin_candidates();
+  double draw_ms = 0.0;
+  for (std::size_t i = 0; i < in.objects.size(); ++i) {
+    analyse_one(in.objects[i], work_[i]);
+    draw_ms += static_cast<double>(work_[i].est_ms);
+    if (gremm) note_candidate(static_cast<std::uint32_t>(i));
+  }
+  return static_cast<float>(draw_ms);
+}
+
+float Planner::draw_cost(const Representation& r, std::uint32_t model) const {
+  switch (r.kind) {
+    case Kind::true_geometry:
+      return cost_.true_ms(model, r.lod);
+    case Kind::impostor:
+      return cost_.quad_ms();
+    case Kind::none:
+      return 0.0f;
+  }
+  return 0.0f;
+}
+
+// --- selection -----------------------------------------------------------------------------------
+
+float Planner::fresh_res(const Work& w) const {
+  const int cls = cache_.class_for(w.ri_star);
+  return gamma_res(static_cast<float>(cache_.texels_of(cls)), w.ri_star,
+                   static_cast<float>(cache_.max_texels()));
+}
+
+float Planner::new_quality(const Work& w, int lod) const {
+  return new_quality(w, lod, fresh_res(w));
+}
+
+float Planner::new_quality(const Work& w, int lod, float res) const {
+  Aspects a;  // a fresh impostor: right direction and distance
+  a.lod = gamma_lod(lod_quality_of(w.o->model, lod));
+  a.res = res;
+  return object_quality(cfg_, a);
+}
+
+void Planner::push_options(std::uint32_t wi, float q_old, std::vector<Option>& options) const {
+  const Work& w = work_[wi];
+  const bool has_impostor = w.fit.id != kNoEntry;
+  // An object without an impostor is drawn true (coarsest LOD) unless baked: baking saves that.
+  const float saved = has_impostor ? 0.0f : cost_.true_ms(w.o->model, w.lods - 1) - cost_.quad_ms();
+  // The greedy takes a line's options best ratio first and then marks the line done (or stops
+  // if it does not fit), so only each line's best-ratio option can ever be taken.
+  Option best;
+  bool any = false;
+  const float res = fresh_res(w);
+  for (int lod = 0; lod < w.lods; ++lod) {
+    const float q_new = new_quality(w, lod, res);
+    const float benefit = (q_new - q_old) * w.tau;
+    if (!(q_new - q_old > kMinGain) || !(benefit > 0.0f)) continue;
+    const float time = cost_.bake_ms(w.o->model, lod) - saved;
+    const Option o{benefit / std::max(time, 1e-6f), benefit, time, q_new, wi, lod};
+    if (!any || o.ratio > best.ratio) best = o;
+    any = true;
+  }
+  if (any) options.push_back(best);
+}
+
+// GREMM candidates, gathered while analysing (one pass over the objects): per impostor in use
+// the object with the largest (1-q)*tau, and every object without an impostor (q_old = 0).
+void Planner::begin_candidates() {
+  options_.clear();
+  used_entries_.clear();
+  const std::size_t cap = cache_.index_capacity();
+  if (entry_candidate_.size() < cap) {
+    entry_candidate_.resize(cap, 0);
+    entry_stamp_.resize(cap, 0);
+  }
+}
+
+void Planner::note_candidate(std::uint32_t wi) {
+  const Work& w = work_[wi];
+  if (w.critical) return;
+  if (w.fit.id == kNoEntry) {
+    push_options(wi, 0.0f, options_);
+    return;
+  }
+  const std::uint32_t idx = cache_.index_of(w.fit.id);
+  if (entry_stamp_[idx] != frame_) {
+    entry_stamp_[idx] = frame_;
+    entry_candidate_[idx] = wi;
+    used_entries_.push_back(idx);
+    return;
+  }
+  const Work& other = work_[entry_candidate_[idx]];
+  if ((1.0f - w.fit.quality) * w.tau > (1.0f - other.fit.quality) * other.tau)
+    entry_candidate_[idx] = wi;
+}
+
+void Planner::select_gremm(float free_ms) {
+  for (std::uint32_t idx : used_entries_) {
+    const std::uint32_t wi = entry_candidate_[idx];
+    push_options(wi, work_[wi].fit.quality, options_);
+  }
+  const auto by_ratio = [](const Option& a, const Option& b) { return a.ratio < b.ratio; };
+  // One option per line and at most max_bakes takes: only the best max_bakes can be reached.
+  const auto reachable = static_cast<std::size_t>(cfg_.max_bakes_per_frame);
+  if (options_.size() > reachable) {
+    std::nth_element(options_.begin(), options_.begin() + static_cast<std::ptrdiff_t>(reachable),
+                     options_.end(),
+                     [](const Option& a, const Option& b) { return a.ratio > b.ratio; });
+    options_.resize(reachable);
+  }
+  std::make_heap(options_.begin(), options_.end(), by_ratio);
+  float remaining = free_ms;
+  const auto max_bakes = static_cast<std::size_t>(cfg_.max_bakes_per_frame);
+  const auto min_bakes = static_cast<std::size_t>(cfg_.min_bakes_per_frame);
+  while (!options_.empty() && chosen_.size() < max_bakes) {
+    std::pop_heap(options_.begin(), options_.end(), by_ratio);
+    const Option opt = options_.back();
+    options_.pop_back();
+    Work& w = work_[opt.work];
+    if (w.chosen) continue;
+    const bool forced = opt.time > remaining;
+    if (forced && chosen_.size() >= min_bakes) break;  // the best no longer fits: stop
+    chosen_.push_back({opt.work, opt.lod, opt.benefit, opt.time, opt.q_new, forced});
+    remaining -= opt.time;
+    w.chosen = true;
+  }
+}
+
+void Planner::select_threshold() {
+  std::vector<std::uint32_t> over;
+  for (std::uint32_t wi = 0; wi < work_.size(); ++wi) {
+    const Work& w = work_[wi];
+    if (w.critical) continue;
+    if (w.fit.id == kNoEntry || 1.0f - w.fit.quality > cfg_.threshold_error) over.push_back(wi);
+  }
+  // No budget; only the safety cap, most important objects first.
+  const auto cap = std::min(over.size(), static_cast<std::size_t>(cfg_.max_bakes_per_frame));
+  std::partial_sort(over.begin(), over.begin() + static_cast<std::ptrdiff_t>(cap), over.end(),
+                    [&](std::uint32_t a, std::uint32_t b) { return work_[a].tau > work_[b].tau; });
+  for (std::size_t i = 0; i < cap; ++i) {
+    Work& w = work_[over[i]];
+    const float q_new = new_quality(w, 0);
+    const float q_old = w.fit.id == kNoEntry ? 0.0f : w.fit.quality;
+    chosen_.push_back(
+        {over[i], 0, (q_new - q_old) * w.tau, cost_.bake_ms(w.o->model, 0), q_new, false});
+    w.chosen = true;
+  }
+}
+
+void Planner::select_roundrobin() {
+  // The next N objects after the cursor, in object-id order, wrapping around.
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> keyed;  // (distance after cursor, work)
+  for (std::uint32_t wi = 0; wi < work_.size(); ++wi) {
+    if (work_[wi].critical) continue;
+    const std::uint32_t id = work_[wi].o->object;
+    keyed.emplace_back(rr_started_ ? id - rr_cursor_ - 1u : id, wi);
+  }
+  const auto n = std::min({keyed.size(), static_cast<std::size_t>(cfg_.roundrobin_per_frame),
+                           static_cast<std::size_t>(cfg_.max_bakes_per_frame)});
+  std::partial_sort(keyed.begin(), keyed.begin() + static_cast<std::ptrdiff_t>(n), keyed.end());
+  for (std::size_t i = 0; i < n; ++i) {
+    Work& w = work_[keyed[i].second];
+    const float q_new = new_quality(w, 0);
+    const float q_old = w.fit.id == kNoEntry ? 0.0f : w.fit.quality;
+    chosen_.push_back(
+        {keyed[i].second, 0, (q_new - q_old) * w.tau, cost_.bake_ms(w.o->model, 0), q_new, false});
+    w.chosen = true;
+    rr_cursor_ = w.o->object;
+    rr_started_ = true;
+  }
+}
+
+// --- execution -----------------------------------------------------------------------------------
+
+void Planner::execute_bakes(Device& dev) {
+  for (const Chosen& ch : chosen_) {
+    Work& w = work_[ch.work];
+    const FitQuery q = query_of(w);
+    if (bakes_this_frame_ > 0) {  // an impostor baked earlier this frame may already fit
+      const Fit now = cache_.best_fit(q);
+      const CacheEntry* fresh = cache_.get(now.id);
+      if (fresh && fresh->baked_frame == cache_.frame() && now.quality >= ch.q_new - kMinGain) {
+        w.fit = now;
+        continue;
+      }
+    }
+    NewEntry ne;
+    ne.model = w.o->model;
+    ne.dir_model = w.vo;
+    ne.distance = w.d;
+    ne.lod = ch.lod;
+    ne.lod_quality = lod_quality_of(w.o->model, ch.lod);
+    ne.size_class = cache_.class_for(w.ri_star);
+    ne.now_ms = now_ms_;
+    const EntryId id = cache_.insert(dev, ne);
+    if (id == kNoEntry) {
+      ++plan_.failed_bakes;
+      continue;
+    }
+    const CacheEntry& e = *cache_.get(id);
+    BakeRequest req;
+    req.entry = id;
+    req.object = w.o->object;
+    req.model = w.o->model;
+    req.lod = ch.lod;
+    req.size_class = e.size_class;
+    req.texels = e.texels;
+    req.eye_world = cam_.position;
+    req.target_world = w.o->centre;
+    req.dir_model = e.dir_model;
+    req.distance = w.d;
+    req.radius = w.o->radius;
+    req.height = w.o->height;
+    req.yaw_deg = w.o->yaw_deg;
+    dev.bake(req, e.slot);
+    fresh_entries_.push_back(id);
+    const float est = cost_.bake_ms(w.o->model, ch.lod);
+    plan_.bakes.push_back({req, w.fit.id, ch.benefit, est, ch.forced});
+    plan_.est_bake_ms += est;
+    if (ch.forced) ++plan_.forced_bakes;
+    ++bakes_this_frame_;
+    if (w.fit.id != kNoEntry) {
+      const std::uint32_t old = cache_.index_of(w.fit.id);
+      if (entry_replacement_.size() <= old) {
+        entry_replacement_.resize(cache_.index_capacity(), kNoEntry);
+        replacement_stamp_.resize(cache_.index_capacity(), 0);
+      }
+      entry_replacement_[old] = id;
+      replacement_stamp_[old] = frame_;
+    }
+    w.fit = Fit{id, cache_.quality_of(id, q)};
+    w.baked = true;
+  }
+}
+
+// After the bakes: an object on a re-rendered impostor takes the new one if it fits it better
+// (else keeps the best old one); an object with none may find one of this frame's new ones.
+void Planner::rematch(Work& w) const {
+  if (bakes_this_frame_ == 0 || w.critical || w.baked) return;
+  const FitQuery q = query_of(w);
+  if (w.fit.id == kNoEntry) {
+    for (EntryId nid : fresh_entries_) {
+      const float qn = cache_.quality_of(nid, q);
+      if (qn > w.fit.quality) w.fit = Fit{nid, qn};
+    }
+    return;
+  }
+  const std::uint32_t idx = cache_.index_of(w.fit.id);
+  if (idx >= replacement_stamp_.size() || replacement_stamp_[idx] != frame_) return;
+  const EntryId nid = entry_replacement_[idx];
+  const float qn = cache_.quality_of(nid, q);
+  if (qn > w.fit.quality) w.fit = Fit{nid, qn};
+}
+
+// --- output ----------------------------------------------------------------------------------
+
+void Planner::assign() {
+  SceneQuality sq;
+  double draw_ms = 0.0;
+  plan_.draws.resize(work_.size());
+  for (std::size_t i = 0; i < work_.size(); ++i) {
+    Work& w = work_[i];
+    rematch(w);
+    Representation rep;
+    DrawItem& d = plan_.draws[i];
+    d = DrawItem{};
+    d.object = w.o->object;
+    d.importance = w.tau;
+    d.critical = w.critical;
+    d.view_dir_model = w.vo;
+    if (w.critical) {
+      rep = {Kind::true_geometry, 0, kNoEntry};
+      d.quality = lod_quality_of(w.o->model, 0);
+      ++plan_.critical;
+    } else if (w.fit.id != kNoEntry) {
+      rep = {Kind::impostor, 0, w.fit.id};
+      d.quality = w.fit.quality;
+      d.render_dir_model = cache_.get(w.fit.id)->dir_model;
+      cache_.touch(w.fit.id);
+      ++plan_.impostors;
+    } else {
+      rep = {Kind::true_geometry, w.lods - 1, kNoEntry};
+      d.quality = lod_quality_of(w.o->model, w.lods - 1);
+      d.fallback = true;
+      ++plan_.fallbacks;
+    }
+    if (rep.kind == Kind::true_geometry) ++plan_.true_draws;
+    d.current = rep;
+    sq.add(d.quality, w.tau);
+    draw_ms += static_cast<double>(draw_cost(rep, w.o->model));
+    ObjState* st = state_of(w.o->object);
+    if (!st) continue;
+    const bool continuing = st->last_frame + 1 == frame_ && st->last_frame != 0;
+    if (!continuing) {
+      st->cur = rep;
+      st->prev = {};
+    } else if (!(st->cur == rep)) {
+      st->prev = st->cur;
+      st->cur = rep;
+      st->since_ms = now_ms_;
+    }
+    st->last_frame = frame_;
+    if (st->prev.kind == Kind::impostor && !cache_.valid(st->prev.entry)) st->prev = {};
+    if (st->prev.kind != Kind::none) {
+      const double t = cfg_.transition_ms > 0.0f
+                           ? (now_ms_ - st->since_ms) / static_cast<double>(cfg_.transition_ms)
+                           : 1.0;
+      d.blend = static_cast<float>(std::clamp(std::isfinite(t) ? t : 1.0, 0.0, 1.0));
+      if (d.blend >= 1.0f) {
+        st->prev = {};
+      } else {
+        d.previous = st->prev;
+        draw_ms += static_cast<double>(draw_cost(st->prev, w.o->model));
+        if (st->prev.kind == Kind::impostor) cache_.touch(st->prev.entry);
+      }
+    }
+  }
+  plan_.est_draw_ms = static_cast<float>(draw_ms);
+  plan_.scene_quality = sq.value(cfg_);
+}
+
+float Planner::carry_in(const FrameInput& in, float budget) const {
+  if (!has_prev_) return 0.0f;
+  const float max_carry = cfg_.carry_max_fraction * budget;
+  if (std::isfinite(in.last_frame_ms) && in.last_frame_ms > 0.0f) {
+    return std::clamp(last_budget_ - in.last_frame_ms, -max_carry, max_carry);
+  }
+  return std::clamp(last_carry_out_, 0.0f, max_carry);
+}
+
+void Planner::finish_accounting(float charged_overhead) {
+  plan_.charged_overhead_ms = charged_overhead;
+  plan_.planned_ms = charged_overhead + plan_.est_draw_ms + plan_.est_bake_ms;
+  const float left = plan_.budget_ms + plan_.carry_in_ms - plan_.planned_ms;
+  plan_.carry_out_ms = std::clamp(left, 0.0f, cfg_.carry_max_fraction * plan_.budget_ms);
+}
+
+const FramePlan& Planner::plan(const FrameInput& in, Device& dev) {
+  const auto t0 = Clock::now();
+  if (frame_ > 0) cache_.end_frame();
+  ++frame_;
+  now_ms_ = std::isfinite(in.now_ms) ? in.now_ms : now_ms_;
+  {  // reset the plan but keep its buffers
+    std::vector<DrawItem> draws = std::move(plan_.draws);
+    std::vector<BakeItem> bakes = std::move(plan_.bakes);
+    bakes.clear();  // draws are overwritten element by element in assign()
+    plan_ = FramePlan{};
+    plan_.draws = std::move(draws);
+    plan_.bakes = std::move(bakes);
+  }
+  plan_.frame = frame_;
+  fresh_entries_.clear();
+  chosen_.clear();
+  bakes_this_frame_ = 0;
+
+  cam_ = make_frame(in.camera);
+  sec_differs_ = false;
+  if (has_prev_ && cfg_.ws > 0.0f) {
+    const Camera sec = secondary_view(prev_camera_, in.camera, cfg_.dead_reckoning_k);
+    sec_differs_ = sec.position != in.camera.position || sec.forward != in.camera.forward ||
+                   sec.up != in.camera.up;
+    sec_cam_ = make_frame(sec);
+  }
+  const float budget = std::isfinite(in.budget_ms) ? std::clamp(in.budget_ms, 0.0f, 1e6f) : 0.0f;
+  plan_.budget_ms = budget;
+  plan_.carry_in_ms = carry_in(in, budget);
+
+  const float draw_ms = analyse(in);
+  const float analysis_ms = ms_since(t0);
+  const float charged = cfg_.ignore_overhead ? 0.0f : analysis_ms + tail_ema_ms_;
+  plan_.free_ms = budget + plan_.carry_in_ms - charged - draw_ms;
+
+  const auto t_tail = Clock::now();
+  switch (cfg_.planner) {
+    case PlannerKind::gremm:
+      select_gremm(plan_.free_ms);
+      break;
+    case PlannerKind::threshold:
+      select_threshold();
+      break;
+    case PlannerKind::roundrobin:
+      select_roundrobin();
+      break;
+  }
+  execute_bakes(dev);
+  assign();
+  finish_accounting(charged);
+  const float tail_ms = ms_since(t_tail);
+  tail_ema_ms_ = tail_ema_ms_ == 0.0f
+                     ? tail_ms
+                     : (1.0f - cfg_.overhead_ema_k) * tail_ema_ms_ + cfg_.overhead_ema_k * tail_ms;
+  plan_.overhead_ms = ms_since(t0);
+
+  prev_camera_ = in.camera;
+  has_prev_ = true;
+  last_budget_ = budget;
+  last_carry_out_ = plan_.carry_out_ms;
+  return plan_;
+}
+
+}  // namespace canopy::impostor

@@ -1,0 +1,203 @@
+// impostor/planner.hpp — the GREMM frame planner: what to draw true, what to draw as which
+// impostor, and which impostors to (re)bake this frame. The module's main header.
+//
+// STEP BY STEP (once per frame, on the render thread):
+//   1. feed last frame's GPU timings: planner.cost().observe_bake / observe_true / observe_quads;
+//   2. FrameInput in{camera, now_ms, budget_ms = 1000/target_fps, objects, last_frame_ms};
+//   3. const FramePlan& p = planner.plan(in, device);   // bakes are issued through `device`
+//   4. draw p.draws: each item has a `current` representation (true geometry at a LOD, or an
+//      impostor entry: planner.cache().get(id)) and, during a cross-fade, a `previous` one:
+//      draw current with opacity `blend` and previous with 1-blend (thesis 8.1: no hard swaps).
+// What plan() does (GREMM.md §2, §8):
+//   importance tau (eq 5.1-5.5) for every object; objects with tau > critical_threshold, or with
+//   the camera inside/on their cylinder or within critical_distance_factor*c, are CRITICAL and
+//   drawn true at LOD 0; every other object is matched to its best cached impostor (cache.hpp;
+//   an object outside both the view and the secondary view keeps the impostor it showed, with
+//   its quality re-evaluated, instead of searching);
+//   free time = budget + carried time - planner overhead (measured with steady_clock) -
+//   estimated draw time; candidates = per impostor in use the object with the largest
+//   (1-q)*tau, plus every object with no impostor (q_old = 0); one option per LOD with
+//   benefit (q_new - q_old)*tau and time phi(model, LOD); greedy by benefit/time until the
+//   best no longer fits; at least min_bakes_per_frame bakes even if nothing fits (never
+//   starve); unspent time is carried to the next frame (bounded by carry_max_fraction*budget,
+//   or corrected by the measured last_frame_ms when given). Objects on a re-rendered impostor
+//   switch to the new one when it fits them better. Objects with no usable impostor that were
+//   not baked are drawn true at their coarsest LOD (`fallback`).
+//   Config::planner selects the baselines instead: `threshold` (Schaufler 1995: bake for every
+//   object whose error 1-q exceeds threshold_error, no budget) and `roundrobin` (a fixed
+//   roundrobin_per_frame refreshes per frame, objects in id order, in turn). Every planner caps
+//   bakes at max_bakes_per_frame.
+// Object ids and model ids are small dense integers (per-id arrays; ids >= 2^21 get no
+// cross-fade state). DOES NOT: cull, draw, touch GL, or measure GPU time.
+// Thread-safety: a Planner is used by one thread; plan() must not run concurrently.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "impostor/cache.hpp"
+#include "impostor/config.hpp"
+#include "impostor/cost.hpp"
+#include "impostor/device.hpp"
+#include "impostor/geometry.hpp"
+
+namespace canopy::impostor {
+
+struct VisibleObject {
+  std::uint32_t object = 0;
+  std::uint32_t model = 0;
+  int lod_count = 1;       // LODs 0 (finest) .. lod_count-1
+  glm::vec3 centre{0.0f};  // world-space centre of the bounding cylinder (mid-height)
+  float radius = 0.0f;
+  float height = 0.0f;
+  float yaw_deg = 0.0f;  // the instance's rotation about +Y (world = R(yaw) * model)
+};
+
+struct FrameInput {
+  Camera camera;
+  double now_ms = 0.0;     // a monotonic clock
+  float budget_ms = 0.0f;  // frame budget, e.g. 1000 / target FPS
+  std::span<const VisibleObject> objects;
+  float last_frame_ms = 0.0f;  // measured work time of the previous frame (0 = unknown)
+};
+
+enum class Kind : std::uint8_t { none, true_geometry, impostor };
+
+struct Representation {
+  Kind kind = Kind::none;
+  int lod = 0;               // true_geometry: the LOD drawn
+  EntryId entry = kNoEntry;  // impostor: the cache entry
+  friend bool operator==(const Representation&, const Representation&) = default;
+};
+
+struct DrawItem {
+  std::uint32_t object = 0;
+  Representation current;
+  Representation previous;  // kind none unless a cross-fade is running
+  float blend = 1.0f;       // opacity of `current`; `previous` gets 1 - blend
+  float quality = 1.0f;     // q of `current` (eq 5.8; true = LOD quality)
+  float importance = 0.0f;  // tau
+  bool critical = false;
+  bool fallback = false;                       // drawn true only because no impostor was available
+  glm::vec3 view_dir_model{0.0f, 0.0f, 1.0f};  // vo now (object->viewer, model space)
+  glm::vec3 render_dir_model{0.0f, 0.0f, 1.0f};  // vr of `current` when it is an impostor
+};
+
+struct BakeItem {
+  BakeRequest request;
+  EntryId replaces = kNoEntry;  // the impostor the object used before (kNoEntry: none)
+  float benefit = 0.0f;         // (q_new - q_old) * tau
+  float est_ms = 0.0f;          // phi(model, lod)
+  bool forced = false;          // taken by the never-starve rule, not because it fit
+};
+
+struct FramePlan {
+  std::uint64_t frame = 0;
+  std::vector<DrawItem> draws;  // one per input object, same order
+  std::vector<BakeItem> bakes;  // in the order they were issued to the device
+  float budget_ms = 0.0f;
+  float carry_in_ms = 0.0f;          // time carried from the previous frame (may be negative)
+  float overhead_ms = 0.0f;          // the planner's own measured time this frame
+  float charged_overhead_ms = 0.0f;  // what was subtracted for it when budgeting
+  float est_draw_ms = 0.0f;          // estimated draw time of `draws`
+  float est_bake_ms = 0.0f;          // estimated time of `bakes`
+  float free_ms = 0.0f;              // time available for bakes before the greedy pass
+  float planned_ms = 0.0f;           // charged overhead + est_draw + est_bake
+  float carry_out_ms = 0.0f;         // unspent time saved for the next frame
+  float scene_quality = 1.0f;        // eq 5.7
+  std::uint32_t critical = 0, impostors = 0, true_draws = 0, fallbacks = 0, forced_bakes = 0;
+  std::uint32_t failed_bakes = 0;  // chosen but the cache had no room
+};
+
+class Planner {
+ public:
+  explicit Planner(const Config& cfg = {});
+  ~Planner();
+  Planner(const Planner&) = delete;
+  Planner& operator=(const Planner&) = delete;
+
+  // Plans one frame (see the header comment). The returned reference stays valid until the
+  // next call. Bakes are issued to `dev` (allocate/release/bake) before it returns.
+  const FramePlan& plan(const FrameInput& in, Device& dev);
+
+  // Quality value of each LOD of a model (eq 5.13, res/res_max; LOD 0 = 1). Without it,
+  // LOD n has lod_quality_step^n.
+  void set_lod_quality(std::uint32_t model, std::vector<float> quality_per_lod);
+  [[nodiscard]] float lod_quality_of(std::uint32_t model, int lod) const;
+
+  CostModel& cost() { return cost_; }
+  [[nodiscard]] const CostModel& cost() const { return cost_; }
+  [[nodiscard]] const Cache& cache() const { return cache_; }
+  [[nodiscard]] const Config& config() const { return cfg_; }
+  [[nodiscard]] const FramePlan& last_plan() const { return plan_; }
+  void reset(Device& dev);  // drops every impostor and all state
+
+ private:
+  struct Work;
+  struct Option;
+  struct ObjState;
+
+  float analyse(const FrameInput& in);  // returns the estimated draw time
+  void analyse_one(const VisibleObject& o, Work& w);
+  void finish_analysis(Work& w, const ObjState* st);
+  void select_gremm(float free_ms);
+  void select_threshold();
+  void select_roundrobin();
+  void push_options(std::uint32_t wi, float q_old, std::vector<Option>& options) const;
+  float new_quality(const Work& w, int lod) const;
+  float new_quality(const Work& w, int lod, float res) const;
+  float fresh_res(const Work& w) const;
+  void execute_bakes(Device& dev);
+  void rematch(Work& w) const;
+  void begin_candidates();
+  void note_candidate(std::uint32_t wi);
+  void assign();
+  void finish_accounting(float charged_overhead);
+  [[nodiscard]] float carry_in(const FrameInput& in, float budget) const;
+  [[nodiscard]] FitQuery query_of(const Work& w) const;
+  [[nodiscard]] float draw_cost(const Representation& r, std::uint32_t model) const;
+  ObjState* state_of(std::uint32_t object);
+
+  Config cfg_;
+  CostModel cost_;
+  Cache cache_;
+  FramePlan plan_;
+  std::uint64_t frame_ = 0;
+  CameraFrame cam_;
+  CameraFrame sec_cam_;
+  bool sec_differs_ = false;
+  Camera prev_camera_;
+  bool has_prev_ = false;
+  float last_budget_ = 0.0f;
+  float last_carry_out_ = 0.0f;
+  float tail_ema_ms_ = 0.0f;
+  std::uint32_t rr_cursor_ = 0;
+  bool rr_started_ = false;
+  double now_ms_ = 0.0;
+
+  std::vector<Work> work_;
+  std::vector<Option> options_;
+  struct Chosen {
+    std::uint32_t work = 0;
+    int lod = 0;
+    float benefit = 0.0f;
+    float time = 0.0f;
+    float q_new = 0.0f;
+    bool forced = false;
+  };
+  std::vector<Chosen> chosen_;
+  std::vector<std::uint32_t> entry_candidate_;  // per cache index: work index + 1 (0 = none)
+  std::vector<std::uint64_t> entry_stamp_;
+  std::vector<EntryId> entry_replacement_;        // per cache index: new entry baked for it
+  std::vector<std::uint64_t> replacement_stamp_;  // ... valid when == frame_
+  std::vector<std::uint32_t> used_entries_;       // cache indices with a candidate this frame
+  std::vector<ObjState> states_;                  // per object id
+  std::vector<std::vector<float>> lod_quality_;   // per model
+  std::uint32_t bakes_this_frame_ = 0;
+  std::vector<EntryId> fresh_entries_;  // baked this frame
+  std::array<float, CostModel::kMaxLods> default_lod_quality_{};
+};
+
+}  // namespace canopy::impostor

@@ -1,0 +1,99 @@
+#include "impostor/config.hpp"
+
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+namespace canopy::impostor {
+namespace {
+
+TEST(ImpostorConfig, ZeroMeansDefault) {
+  const Config r = Config{}.resolved();
+  EXPECT_FLOAT_EQ(r.wp, 1.0f);
+  EXPECT_FLOAT_EQ(r.ws, 0.5f);
+  EXPECT_FLOAT_EQ(r.wr, 0.05f);
+  EXPECT_FLOAT_EQ(r.k_dir_deg, 20.0f);
+  EXPECT_FLOAT_EQ(r.index_bin_deg, 20.0f);  // follows k_dir
+  EXPECT_FLOAT_EQ(r.failure_angle_deg, 18.0f);
+  EXPECT_FLOAT_EQ(r.cache_mb, 64.0f);
+  EXPECT_EQ(r.min_texels, 32);
+  EXPECT_EQ(r.max_texels, 512);
+  EXPECT_EQ(r.roundrobin_per_frame, 2);
+  EXPECT_EQ(r.min_bakes_per_frame, 1);
+  EXPECT_FLOAT_EQ(r.transition_ms, 250.0f);
+  EXPECT_EQ(r.planner, PlannerKind::gremm);
+}
+
+TEST(ImpostorConfig, NegativeSwitchesOffOnlyWhereAllowed) {
+  Config c;
+  c.wr = -1.0f;        // [off]
+  c.cache_mb = -1.0f;  // [off]: zero-size cache
+  c.wp = -1.0f;        // not [off]: back to default
+  const Config r = c.resolved();
+  EXPECT_FLOAT_EQ(r.wr, 0.0f);
+  EXPECT_FLOAT_EQ(r.cache_mb, 0.0f);
+  EXPECT_FLOAT_EQ(r.wp, 1.0f);
+}
+
+TEST(ImpostorConfig, ResolvedClampsAndRoundsTexels) {
+  Config c;
+  c.k_hist = 5.0f;
+  c.min_texels = 100;  // -> 128
+  c.max_texels = 64;   // below min -> min
+  const Config r = c.resolved();
+  EXPECT_LT(r.k_hist, 1.0f);
+  EXPECT_EQ(r.min_texels, 128);
+  EXPECT_EQ(r.max_texels, 128);
+}
+
+TEST(ImpostorConfig, LoadsKnownKeys) {
+  Config c;
+  std::string err;
+  const auto j = nlohmann::json::parse(
+      R"({"cache_mb": 32, "planner": "roundrobin", "k_dir_deg": 15, "max_impostors": 100,
+          "wr": -1, "ignore_overhead": true})");
+  ASSERT_EQ(load_config(j, c, err), ConfigError::none) << err;
+  EXPECT_FLOAT_EQ(c.cache_mb, 32.0f);
+  EXPECT_EQ(c.planner, PlannerKind::roundrobin);
+  EXPECT_FLOAT_EQ(c.k_dir_deg, 15.0f);
+  EXPECT_EQ(c.max_impostors, 100);
+  EXPECT_TRUE(c.ignore_overhead);
+  EXPECT_FLOAT_EQ(c.resolved().wr, 0.0f);
+}
+
+TEST(ImpostorConfig, RejectsBadInputWithNamedCodes) {
+  std::string err;
+  Config c;
+  c.cache_mb = 7.0f;
+  EXPECT_EQ(load_config(nlohmann::json::array(), c, err), ConfigError::not_an_object);
+  EXPECT_EQ(load_config(nlohmann::json{{"cache_mbb", 1}}, c, err), ConfigError::unknown_key);
+  EXPECT_NE(err.find("cache_mbb"), std::string::npos);
+  EXPECT_EQ(load_config(nlohmann::json{{"cache_mb", "big"}}, c, err), ConfigError::wrong_type);
+  EXPECT_EQ(load_config(nlohmann::json{{"max_impostors", 1.5}}, c, err), ConfigError::wrong_type);
+  EXPECT_EQ(load_config(nlohmann::json{{"k_hist", 2}}, c, err), ConfigError::out_of_range);
+  EXPECT_EQ(load_config(nlohmann::json{{"wp", -1}}, c, err),
+            ConfigError::out_of_range);  // not [off]
+  EXPECT_EQ(load_config(nlohmann::json{{"max_texels", 300}}, c, err), ConfigError::out_of_range);
+  EXPECT_EQ(load_config(nlohmann::json{{"planner", "magic"}}, c, err), ConfigError::out_of_range);
+  EXPECT_EQ(load_config(nlohmann::json{{"ignore_overhead", 1}}, c, err), ConfigError::wrong_type);
+  // A failed load leaves the struct unchanged, even if earlier keys were fine.
+  EXPECT_EQ(load_config(nlohmann::json{{"cache_mb", 1}, {"zzz", 1}}, c, err),
+            ConfigError::unknown_key);
+  EXPECT_FLOAT_EQ(c.cache_mb, 7.0f);
+}
+
+TEST(ImpostorConfig, JsonRoundTrip) {
+  Config c;
+  c.cache_mb = 12.0f;
+  c.planner = PlannerKind::threshold;
+  const auto j = config_to_json(c.resolved());
+  Config back;
+  std::string err;
+  ASSERT_EQ(load_config(j, back, err), ConfigError::none) << err;
+  EXPECT_FLOAT_EQ(back.cache_mb, 12.0f);
+  EXPECT_EQ(back.planner, PlannerKind::threshold);
+  EXPECT_FLOAT_EQ(back.resolved().c3, 0.5f);
+}
+
+}  // namespace
+}  // namespace canopy::impostor

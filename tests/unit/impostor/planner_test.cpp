@@ -1,0 +1,466 @@
+#include "impostor/planner.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <glm/geometric.hpp>
+#include <glm/trigonometric.hpp>
+#include <random>
+#include <vector>
+
+#include "impostor/recording_device.hpp"
+
+namespace canopy::impostor {
+namespace {
+
+// Deterministic planner setup: no random or secondary term, no overhead charge, no fades.
+Config quiet_config() {
+  Config c;
+  c.wr = -1.0f;
+  c.ws = -1.0f;
+  c.ignore_overhead = true;
+  c.transition_ms = -1.0f;
+  return c;
+}
+
+Camera camera_at(glm::vec3 pos, glm::vec3 forward = {0, 0, -1}) {
+  Camera c;
+  c.position = pos;
+  c.forward = forward;
+  c.vfov_deg = 60.0f;
+  c.width_px = 800;
+  c.height_px = 600;
+  c.near_m = 0.1f;
+  return c;
+}
+
+VisibleObject tree(std::uint32_t id, glm::vec3 centre, std::uint32_t model = 0, int lods = 1) {
+  VisibleObject o;
+  o.object = id;
+  o.model = model;
+  o.lod_count = lods;
+  o.centre = centre;
+  o.radius = 2.0f;
+  o.height = 8.0f;
+  return o;
+}
+
+FrameInput input(const Camera& cam, const std::vector<VisibleObject>& objs, float budget,
+                 double now = 0.0) {
+  FrameInput in;
+  in.camera = cam;
+  in.objects = objs;
+  in.budget_ms = budget;
+  in.now_ms = now;
+  return in;
+}
+
+// Ten trees of ten different models in a row 50 m ahead (no sharing possible).
+std::vector<VisibleObject> row_of_ten() {
+  std::vector<VisibleObject> v;
+  for (std::uint32_t i = 0; i < 10; ++i) {
+    v.push_back(tree(i, {-20.0f + 4.0f * static_cast<float>(i), 0.0f, -50.0f}, i));
+  }
+  return v;
+}
+
+bool finite_plan(const FramePlan& p) {
+  for (const DrawItem& d : p.draws) {
+    if (!std::isfinite(d.quality) || !std::isfinite(d.importance) || !std::isfinite(d.blend))
+      return false;
+  }
+  for (const BakeItem& b : p.bakes) {
+    if (!std::isfinite(b.request.distance) || !std::isfinite(b.benefit)) return false;
+  }
+  return std::isfinite(p.scene_quality) && std::isfinite(p.planned_ms) &&
+         std::isfinite(p.free_ms) && std::isfinite(p.carry_out_ms);
+}
+
+TEST(ImpostorPlanner, EmptyScene) {
+  RecordingDevice dev;
+  Planner planner(quiet_config());
+  const std::vector<VisibleObject> none;
+  const FramePlan& p = planner.plan(input(camera_at({0, 0, 0}), none, 16.0f), dev);
+  EXPECT_TRUE(p.draws.empty());
+  EXPECT_TRUE(p.bakes.empty());
+  EXPECT_FLOAT_EQ(p.scene_quality, 1.0f);
+  EXPECT_TRUE(dev.calls.empty());
+}
+
+TEST(ImpostorPlanner, BudgetRespectedAndCarriedOver) {
+  Config c = quiet_config();
+  c.initial_bake_ms = 1.0f;
+  c.initial_true_ms = 0.5f;  // quad 0.002 (default)
+  RecordingDevice dev;
+  Planner planner(c);
+  const auto objs = row_of_ten();
+  // Frame 1: nothing cached, all ten drawn true: 10*0.5 = 5 ms; free = 8 - 5 = 3 ms.
+  // A bake costs 1 ms and saves 0.5 - 0.002 = 0.498 ms of true drawing: 0.502 ms net.
+  // 3 / 0.502 = 5.98 -> 5 bakes; planned = 5 quads*0.002 + 5 true*0.5 + 5 bakes*1 = 7.51 ms.
+  const FramePlan& p1 = planner.plan(input(camera_at({0, 0, 0}), objs, 8.0f), dev);
+  EXPECT_NEAR(p1.free_ms, 3.0f, 1e-5f);
+  ASSERT_EQ(p1.bakes.size(), 5u);
+  EXPECT_EQ(p1.forced_bakes, 0u);
+  EXPECT_EQ(dev.count(RecordingDevice::Op::bake), 5u);
+  EXPECT_NEAR(p1.planned_ms, 7.51f, 1e-4f);
+  EXPECT_LE(p1.planned_ms, p1.budget_ms + p1.carry_in_ms);
+  EXPECT_NEAR(p1.carry_out_ms, 0.49f, 1e-4f);
+  // The greedy took the best benefit/time: the five most important (most central) trees.
+  std::vector<float> tau;
+  for (const DrawItem& d : p1.draws) tau.push_back(d.importance);
+  std::sort(tau.begin(), tau.end(), std::greater<>());
+  for (const BakeItem& b : p1.bakes) EXPECT_GE(p1.draws[b.request.object].importance, tau[4]);
+  EXPECT_EQ(p1.impostors, 5u);
+  EXPECT_EQ(p1.fallbacks, 5u);
+
+  // Frame 2: carry-in 0.49; five impostors already perfect (q = 1, no benefit), five still true:
+  // draw = 5*0.002 + 5*0.5 = 2.51, free = 8 + 0.49 - 2.51 = 5.98 -> the remaining five bakes.
+  const FramePlan& p2 = planner.plan(input(camera_at({0, 0, 0}), objs, 8.0f, 16.0), dev);
+  EXPECT_NEAR(p2.carry_in_ms, 0.49f, 1e-4f);
+  EXPECT_NEAR(p2.free_ms, 5.98f, 1e-4f);
+  EXPECT_EQ(p2.bakes.size(), 5u);
+  EXPECT_EQ(p2.impostors, 10u);
+  EXPECT_LE(p2.planned_ms, p2.budget_ms + p2.carry_in_ms + 1e-4f);
+
+  // Frame 3: zero motion, everything perfect: nothing to do, even with the never-starve rule.
+  const FramePlan& p3 = planner.plan(input(camera_at({0, 0, 0}), objs, 8.0f, 32.0), dev);
+  EXPECT_TRUE(p3.bakes.empty());
+  EXPECT_NEAR(p3.scene_quality, 1.0f, 1e-6f);
+  // Carry is bounded by carry_max_fraction * budget = 4 ms.
+  EXPECT_LE(p3.carry_out_ms, 4.0f);
+}
+
+TEST(ImpostorPlanner, MeasuredFrameTimeCorrectsTheCarry) {
+  RecordingDevice dev;
+  Planner planner(quiet_config());
+  const auto objs = row_of_ten();
+  planner.plan(input(camera_at({0, 0, 0}), objs, 10.0f), dev);
+  FrameInput in = input(camera_at({0, 0, 0}), objs, 10.0f, 16.0);
+  in.last_frame_ms = 12.0f;  // 2 ms over: carry -2
+  EXPECT_NEAR(planner.plan(in, dev).carry_in_ms, -2.0f, 1e-5f);
+  in.last_frame_ms = 30.0f;  // 20 ms over: bounded at -0.5*10
+  EXPECT_NEAR(planner.plan(in, dev).carry_in_ms, -5.0f, 1e-5f);
+  in.last_frame_ms = 7.0f;  // 3 ms saved
+  EXPECT_NEAR(planner.plan(in, dev).carry_in_ms, 3.0f, 1e-5f);
+}
+
+TEST(ImpostorPlanner, NeverStarveWhenCriticalObjectsEatTheBudget) {
+  for (int min_bakes : {0, -1}) {
+    Config c = quiet_config();
+    c.initial_true_ms = 10.0f;
+    c.min_bakes_per_frame = min_bakes;  // 0 = default (1), -1 = off
+    RecordingDevice dev;
+    Planner planner(c);
+    // Three trees 3 m away (c = sqrt(2^2+4^2) = 4.47, within 1.25c): critical, 30 ms of true
+    // drawing against a 10 ms budget; one far tree without an impostor.
+    std::vector<VisibleObject> objs = {tree(0, {3, 0, 0}), tree(1, {-3, 0, 0}), tree(2, {0, 0, 3}),
+                                       tree(3, {0, 0, -60}, 1)};
+    const FramePlan& p = planner.plan(input(camera_at({0, 0, 0}), objs, 10.0f), dev);
+    EXPECT_EQ(p.critical, 3u);
+    EXPECT_LT(p.free_ms, 0.0f);
+    if (min_bakes == 0) {
+      ASSERT_EQ(p.bakes.size(), 1u);
+      EXPECT_TRUE(p.bakes[0].forced);
+      EXPECT_EQ(p.forced_bakes, 1u);
+      EXPECT_EQ(p.bakes[0].request.object, 3u);
+      EXPECT_EQ(p.draws[3].current.kind, Kind::impostor);
+    } else {
+      EXPECT_TRUE(p.bakes.empty());
+      EXPECT_TRUE(p.draws[3].fallback);
+    }
+  }
+}
+
+TEST(ImpostorPlanner, ZeroBudgetStillBakesOnePerFrame) {
+  RecordingDevice dev;
+  Planner planner(quiet_config());
+  const auto objs = row_of_ten();
+  for (int f = 0; f < 3; ++f) {
+    const FramePlan& p = planner.plan(input(camera_at({0, 0, 0}), objs, 0.0f, 16.0 * f), dev);
+    EXPECT_EQ(p.bakes.size(), 1u);
+    EXPECT_TRUE(finite_plan(p));
+  }
+}
+
+TEST(ImpostorPlanner, CriticalThreshold) {
+  // A centred tree at 50 m: alpha = 8*4*1.3333/(4*2500*tan^2(hfov/2) = 0.59259) = 0.0072,
+  // dn/d = 0.002, centring 1: tau = g = (0.0072 + 0.001 + 0.5)/2 = 0.2541.
+  const std::vector<VisibleObject> objs = {tree(0, {0, 0, -50})};
+  for (float threshold : {0.7f, 0.25f}) {
+    Config c = quiet_config();
+    c.critical_threshold = threshold;
+    RecordingDevice dev;
+    Planner planner(c);
+    const FramePlan& p = planner.plan(input(camera_at({0, 0, 0}), objs, 16.0f), dev);
+    EXPECT_NEAR(p.draws[0].importance, 0.2541f, 1e-3f);
+    const bool critical = threshold < 0.2541f;
+    EXPECT_EQ(p.draws[0].critical, critical) << threshold;
+    EXPECT_EQ(p.draws[0].current.kind, critical ? Kind::true_geometry : Kind::impostor);
+    if (critical) {
+      EXPECT_EQ(p.draws[0].current.lod, 0);
+      EXPECT_TRUE(p.bakes.empty());
+    }
+  }
+}
+
+TEST(ImpostorPlanner, CameraInsideOrOnTheCylinderIsTrue) {
+  Config c = quiet_config();
+  c.critical_threshold = 1.0f;  // importance alone never makes anything critical
+  RecordingDevice dev;
+  Planner planner(c);
+  // Tree at the origin, radius 2, height 8 (y in [-4, 4]).
+  const std::vector<VisibleObject> objs = {tree(0, {0, 0, 0})};
+  for (glm::vec3 eye :
+       {glm::vec3(0, 0, 0), glm::vec3(2, 0, 0), glm::vec3(0, 4, 0), glm::vec3(1, -3, 1)}) {
+    const FramePlan& p = planner.plan(input(camera_at(eye), objs, 16.0f), dev);
+    EXPECT_TRUE(p.draws[0].critical) << eye.x << "," << eye.y;
+    EXPECT_EQ(p.draws[0].current.kind, Kind::true_geometry);
+    EXPECT_TRUE(p.bakes.empty());
+    EXPECT_TRUE(finite_plan(p));
+  }
+  EXPECT_EQ(dev.count(RecordingDevice::Op::bake), 0u);
+}
+
+TEST(ImpostorPlanner, EvictionNeverRemovesAProtectedEntry) {
+  Config c = quiet_config();
+  c.cache_mb = 0.0105f;  // two 32x32 impostors (2*5462 bytes)
+  c.max_texels = 32;
+  RecordingDevice dev;
+  Planner planner(c);
+  const Camera cam = camera_at({0, 0, 0});
+  std::vector<VisibleObject> objs = {tree(0, {-5, 0, -80}, 0), tree(1, {5, 0, -80}, 1)};
+  const FramePlan& p1 = planner.plan(input(cam, objs, 50.0f), dev);
+  ASSERT_EQ(p1.bakes.size(), 2u);
+  const EntryId a = p1.draws[0].current.entry;
+  const EntryId b = p1.draws[1].current.entry;
+  // Frame 2: a third model appears; both entries are best fits of visible objects.
+  objs.push_back(tree(2, {0, 0, -80}, 2));
+  const FramePlan& p2 = planner.plan(input(cam, objs, 50.0f, 16.0), dev);
+  EXPECT_TRUE(planner.cache().valid(a));
+  EXPECT_TRUE(planner.cache().valid(b));
+  EXPECT_EQ(p2.failed_bakes, 1u);
+  EXPECT_TRUE(p2.draws[2].fallback);
+  EXPECT_EQ(dev.count(RecordingDevice::Op::release), 0u);
+  // Frame 3: tree 0 leaves the view: its impostor may go, tree 1's may not.
+  objs.erase(objs.begin());
+  const FramePlan& p3 = planner.plan(input(cam, objs, 50.0f, 32.0), dev);
+  EXPECT_EQ(p3.bakes.size(), 1u);
+  EXPECT_FALSE(planner.cache().valid(a));
+  EXPECT_TRUE(planner.cache().valid(b));
+  EXPECT_EQ(p3.draws[1].current.kind, Kind::impostor);
+  EXPECT_LE(planner.cache().used_bytes(), planner.cache().budget_bytes());
+}
+
+TEST(ImpostorPlanner, MemoryBudgetNeverExceededOnARandomFlight) {
+  Config c;
+  c.cache_mb = 2.0f;
+  c.transition_ms = 200.0f;
+  RecordingDevice dev;
+  dev.keep_calls = false;
+  Planner planner(c);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> u(-60.0f, 60.0f);
+  std::vector<VisibleObject> objs;
+  for (std::uint32_t i = 0; i < 60; ++i) {
+    VisibleObject o = tree(i, {u(rng), 0.0f, u(rng)}, i % 3, 3);
+    o.yaw_deg = u(rng) * 3.0f;
+    objs.push_back(o);
+  }
+  std::uint64_t bakes = 0;
+  for (int f = 0; f < 300; ++f) {
+    const float t = static_cast<float>(f) * 0.02f;
+    const glm::vec3 eye(30.0f * std::cos(t), 2.0f, 30.0f * std::sin(t));
+    const glm::vec3 fwd(std::cos(t * 3.0f), 0.0f, std::sin(t * 3.0f));
+    const FramePlan& p = planner.plan(input(camera_at(eye, fwd), objs, 5.0f, 33.3 * f), dev);
+    ASSERT_TRUE(finite_plan(p));
+    ASSERT_LE(planner.cache().used_bytes(), planner.cache().budget_bytes());
+    ASSERT_EQ(dev.live.size(), planner.cache().size());
+    for (const DrawItem& d : p.draws) {
+      if (d.current.kind == Kind::impostor) {
+        ASSERT_TRUE(planner.cache().valid(d.current.entry));
+      }
+      if (d.previous.kind == Kind::impostor) {
+        ASSERT_TRUE(planner.cache().valid(d.previous.entry));
+      }
+      ASSERT_GE(d.blend, 0.0f);
+      ASSERT_LE(d.blend, 1.0f);
+    }
+    bakes += p.bakes.size();
+  }
+  EXPECT_EQ(dev.bad_releases, 0u);
+  EXPECT_EQ(dev.bad_bakes, 0u);
+  EXPECT_GT(bakes, 50u);
+  EXPECT_GT(planner.cache().stats().evictions, 0u);  // the small cache really was under pressure
+}
+
+TEST(ImpostorPlanner, TransitionsRampOverTheConfiguredTime) {
+  Config c = quiet_config();
+  c.transition_ms = 250.0f;
+  RecordingDevice dev;
+  Planner planner(c);
+  const std::vector<VisibleObject> objs = {tree(0, {0, 0, -50})};
+  // t = 0: camera 3 m away -> critical, true geometry, nothing to fade from yet.
+  const FramePlan& p0 = planner.plan(input(camera_at({0, 0, -47}), objs, 16.0f, 0.0), dev);
+  EXPECT_EQ(p0.draws[0].current.kind, Kind::true_geometry);
+  EXPECT_EQ(p0.draws[0].previous.kind, Kind::none);
+  // t = 100: far away -> impostor baked; fade from true (LOD 0) starts: blend 0.
+  const FramePlan& p1 = planner.plan(input(camera_at({0, 0, 0}), objs, 16.0f, 100.0), dev);
+  EXPECT_EQ(p1.draws[0].current.kind, Kind::impostor);
+  EXPECT_EQ(p1.draws[0].previous.kind, Kind::true_geometry);
+  EXPECT_FLOAT_EQ(p1.draws[0].blend, 0.0f);
+  // t = 225: (225 - 100)/250 = 0.5.
+  const FramePlan& p2 = planner.plan(input(camera_at({0, 0, 0}), objs, 16.0f, 225.0), dev);
+  EXPECT_NEAR(p2.draws[0].blend, 0.5f, 1e-6f);
+  EXPECT_EQ(p2.draws[0].previous.kind, Kind::true_geometry);
+  // t = 350: done, no previous.
+  const FramePlan& p3 = planner.plan(input(camera_at({0, 0, 0}), objs, 16.0f, 350.0), dev);
+  EXPECT_FLOAT_EQ(p3.draws[0].blend, 1.0f);
+  EXPECT_EQ(p3.draws[0].previous.kind, Kind::none);
+  const EntryId old_entry = p3.draws[0].current.entry;
+  // Orbit 15 degrees round the tree: q drops to (0.25 + 0.5*3)/2.5 = 0.7, a new impostor is
+  // baked for it, and the old one fades out (kept alive while it does).
+  const float a = glm::radians(15.0f);
+  const glm::vec3 eye(50.0f * std::sin(a), 0.0f, -50.0f + 50.0f * std::cos(a));
+  const Camera cam = camera_at(eye, glm::vec3(0, 0, -50) - eye);
+  const FramePlan& p4 = planner.plan(input(cam, objs, 16.0f, 400.0), dev);
+  ASSERT_EQ(p4.bakes.size(), 1u);
+  EXPECT_EQ(p4.bakes[0].replaces, old_entry);
+  EXPECT_EQ(p4.draws[0].previous.kind, Kind::impostor);
+  EXPECT_EQ(p4.draws[0].previous.entry, old_entry);
+  EXPECT_FLOAT_EQ(p4.draws[0].blend, 0.0f);
+  const FramePlan& p5 = planner.plan(input(cam, objs, 16.0f, 462.5), dev);
+  EXPECT_NEAR(p5.draws[0].blend, 0.25f, 1e-6f);  // 62.5 / 250
+  EXPECT_TRUE(planner.cache().valid(old_entry));
+}
+
+TEST(ImpostorPlanner, InstancesShareImpostorsInModelSpace) {
+  RecordingDevice dev;
+  Planner planner(quiet_config());
+  // Tree 0 (yaw 0) at (0,0,-50) sees the viewer along world +Z = model +Z. Tree 1 (yaw 90) at
+  // (-50,0,0) sees it along world +X; rotating by -90 degrees gives model +Z too.
+  std::vector<VisibleObject> objs = {tree(0, {0, 0, -50}), tree(1, {-50, 0, 0})};
+  objs[1].yaw_deg = 90.0f;
+  Camera cam = camera_at({0, 0, 0}, {-1, 0, -1});
+  cam.vfov_deg = 90.0f;
+  const FramePlan& p = planner.plan(input(cam, objs, 16.0f), dev);
+  ASSERT_EQ(p.bakes.size(), 1u);
+  ASSERT_EQ(p.draws[0].current.kind, Kind::impostor);
+  ASSERT_EQ(p.draws[1].current.kind, Kind::impostor);
+  EXPECT_EQ(p.draws[0].current.entry, p.draws[1].current.entry);
+  EXPECT_NEAR(glm::dot(p.draws[1].view_dir_model, glm::vec3(0, 0, 1)), 1.0f, 1e-5f);
+}
+
+TEST(ImpostorPlanner, ThresholdBaseline) {
+  Config c = quiet_config();
+  c.planner = PlannerKind::threshold;  // threshold_error 0.25
+  RecordingDevice dev;
+  Planner planner(c);
+  std::vector<VisibleObject> objs;
+  for (std::uint32_t i = 0; i < 4; ++i)
+    objs.push_back(tree(i, {0, 0, 0}, i));  // 4 models, one spot
+  const auto orbit = [](float deg) {
+    const float a = glm::radians(deg);
+    const glm::vec3 eye(50.0f * std::sin(a), 0.0f, 50.0f * std::cos(a));
+    return camera_at(eye, -eye);
+  };
+  // No budget at all, yet every object without an impostor gets one.
+  EXPECT_EQ(planner.plan(input(orbit(0), objs, 0.0f), dev).bakes.size(), 4u);
+  EXPECT_EQ(planner.plan(input(orbit(0), objs, 0.0f, 16.0), dev).bakes.size(), 0u);
+  // 5 degrees: dir 1 - 5/20 = 0.75, q = (0.75 + 0.5 + 0.5 + 0.5)/2.5 = 0.9, error 0.1 < 0.25.
+  EXPECT_EQ(planner.plan(input(orbit(5), objs, 0.0f, 32.0), dev).bakes.size(), 0u);
+  // 15 degrees: dir 0.25, q = 0.7, error 0.3 > 0.25: all four re-rendered.
+  EXPECT_EQ(planner.plan(input(orbit(15), objs, 0.0f, 48.0), dev).bakes.size(), 4u);
+}
+
+TEST(ImpostorPlanner, RoundRobinBaseline) {
+  Config c = quiet_config();
+  c.planner = PlannerKind::roundrobin;  // 2 per frame
+  RecordingDevice dev;
+  Planner planner(c);
+  std::vector<VisibleObject> objs;
+  for (std::uint32_t i = 0; i < 5; ++i) objs.push_back(tree(i, {0, 0, -50}, i));
+  const std::vector<std::vector<std::uint32_t>> expected = {{0, 1}, {2, 3}, {4, 0}, {1, 2}};
+  for (std::size_t f = 0; f < expected.size(); ++f) {
+    const FramePlan& p = planner.plan(
+        input(camera_at({0, 0, 0}), objs, 1000.0f, 16.0 * static_cast<double>(f)), dev);
+    ASSERT_EQ(p.bakes.size(), 2u) << "frame " << f;
+    EXPECT_EQ(p.bakes[0].request.object, expected[f][0]);
+    EXPECT_EQ(p.bakes[1].request.object, expected[f][1]);
+  }
+}
+
+TEST(ImpostorPlanner, ExtremeCamerasAndDistances) {
+  RecordingDevice dev;
+  Planner planner;
+  std::vector<VisibleObject> objs = {tree(0, {0, 0, -1e-6f}), tree(1, {0, 0, -1e7f}),
+                                     tree(2, {0, 0, -30})};
+  objs[0].radius = 1e-6f;
+  objs[0].height = 1e-6f;
+  int f = 0;
+  for (float fov : {1.0f, 179.0f, 60.0f}) {
+    Camera cam = camera_at({0, 0, 0});
+    cam.vfov_deg = fov;
+    for (int i = 0; i < 3; ++i) {
+      const FramePlan& p = planner.plan(input(cam, objs, 16.0f, 16.0 * f++), dev);
+      ASSERT_TRUE(finite_plan(p)) << fov;
+      EXPECT_TRUE(p.draws[0].critical);  // camera within 1.25*c of a 1e-6 m tree
+    }
+  }
+  // Garbage input does not leak NaN either.
+  objs.push_back(tree(3, {NAN, 0, 0}));
+  Camera cam = camera_at({0, 0, 0});
+  cam.forward = {0, 0, 0};
+  cam.vfov_deg = NAN;
+  EXPECT_TRUE(finite_plan(planner.plan(input(cam, objs, NAN, 1000.0), dev)));
+}
+
+TEST(ImpostorPlanner, ZeroSizeCacheDrawsEverythingTrue) {
+  Config c = quiet_config();
+  c.cache_mb = -1.0f;
+  RecordingDevice dev;
+  Planner planner(c);
+  const auto objs = row_of_ten();
+  const FramePlan& p = planner.plan(input(camera_at({0, 0, 0}), objs, 16.0f), dev);
+  EXPECT_EQ(p.impostors, 0u);
+  EXPECT_EQ(p.true_draws, 10u);
+  EXPECT_TRUE(p.bakes.empty());
+  EXPECT_GE(p.failed_bakes, 1u);
+  EXPECT_TRUE(dev.calls.empty());
+}
+
+TEST(ImpostorPlanner, OverheadIsMeasuredAndCharged) {
+  RecordingDevice dev;
+  Planner planner;  // overhead charged (default)
+  const auto objs = row_of_ten();
+  planner.plan(input(camera_at({0, 0, 0}), objs, 16.0f), dev);
+  const FramePlan& p = planner.plan(input(camera_at({0, 0, 0}), objs, 16.0f, 16.0), dev);
+  EXPECT_GT(p.overhead_ms, 0.0f);
+  EXPECT_GT(p.charged_overhead_ms, 0.0f);
+  EXPECT_NEAR(p.planned_ms, p.charged_overhead_ms + p.est_draw_ms + p.est_bake_ms, 1e-4f);
+}
+
+TEST(ImpostorPlanner, HundredThousandInstances) {
+  RecordingDevice dev;
+  dev.keep_calls = false;
+  Planner planner;
+  std::vector<VisibleObject> objs;
+  for (std::uint32_t i = 0; i < 100000; ++i) {
+    const float x = static_cast<float>(i % 317) * 5.0f - 790.0f;
+    const float z = static_cast<float>(i / 317) * 5.0f - 790.0f;
+    VisibleObject o = tree(i, {x, 0.0f, z}, i % 4, 3);
+    o.yaw_deg = static_cast<float>(i * 37 % 360);
+    objs.push_back(o);
+  }
+  for (int f = 0; f < 3; ++f) {
+    const Camera cam = camera_at({0.5f * static_cast<float>(f), 3.0f, 0.0f});
+    const FramePlan& p = planner.plan(input(cam, objs, 33.0f, 33.0 * f), dev);
+    ASSERT_EQ(p.draws.size(), objs.size());
+    ASSERT_TRUE(finite_plan(p));
+    EXPECT_GE(p.bakes.size(), 1u);
+    EXPECT_LE(p.bakes.size(), 64u);
+  }
+}
+
+}  // namespace
+}  // namespace canopy::impostor
