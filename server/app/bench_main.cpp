@@ -153,11 +153,11 @@ int run(const Options& o) {
   image::Image frame_img, ref_img;
   const bool tty = !o.quiet && isatty(STDERR_FILENO);
 
-  std::vector<double> frame_ms, psnr;
+  std::vector<double> frame_ms, psnr, ref_ms;
   double excluded_ms = 0, last_frame_ms = 0;  // time spent on references/saving: off the clock
   long long frames = 0;
   size_t true_objects = 0, impostor_objects = 0;
-  double sum_plan = 0, sum_bake = 0, sum_draw = 0, sum_bakes = 0, sum_critical = 0;
+  double sum_true = 0, sum_quads = 0, sum_tris = 0, sum_plan = 0, sum_bake = 0, sum_draw = 0, sum_bakes = 0, sum_critical = 0;
   const Clock::time_point start = Clock::now();
   for (;;) {
     const double t_s = o.fixed_dt > 0 ? double(frames) * o.fixed_dt
@@ -169,6 +169,9 @@ int run(const Options& o) {
                              ms_since(start) - excluded_ms, float(last_frame_ms)};
     const engine::FrameStats s = eng.render(view, req, fb);
     true_objects += s.true_draws;
+    sum_tris += double(s.triangles);
+    sum_true += s.true_ms;
+    sum_quads += s.quads_ms;
     sum_plan += s.plan_ms;
     sum_bake += s.bake_ms;
     sum_draw += s.draw_ms;
@@ -185,8 +188,10 @@ int run(const Options& o) {
       if (reference) {
         engine::FrameRequest rr = req;
         rr.mode = engine::Mode::True;
+        const Clock::time_point rt = Clock::now();
         eng.render(ref_view, rr, ref_fb);
         gl::Readback::read_now(ref_fb, ref_img);
+        ref_ms.push_back(ms_since(rt));
         psnr.push_back(image::compare(frame_img, ref_img).psnr_db);
         if (!o.frames_dir.empty()) {
           save_png(ref_img, o.frames_dir, "reference", frames);
@@ -234,7 +239,10 @@ int run(const Options& o) {
   j["true_objects_per_frame"] = frames ? double(true_objects) / double(frames) : 0.0;
   j["impostors_per_frame"] = frames ? double(impostor_objects) / double(frames) : 0.0;
   const double nf = double(std::max(1ll, frames));
+  j["triangles_per_frame"] = sum_tris / nf;
+  j["triangles_per_second"] = total_s > 0 ? sum_tris / total_s : 0.0;
   j["breakdown_ms"] = {{"plan", sum_plan / nf}, {"bake", sum_bake / nf}, {"draw", sum_draw / nf},
+                       {"draw_true", sum_true / nf}, {"draw_quads", sum_quads / nf},
                        {"bakes_per_frame", sum_bakes / nf}, {"critical_per_frame", sum_critical / nf}};
   auto or_null = [&](auto v) { return imp ? nlohmann::json(v) : nlohmann::json(nullptr); };
   j["impostors_displayed"] = or_null(m.impostors_displayed);
@@ -253,7 +261,12 @@ int run(const Options& o) {
   } else {
     j["reference"] = {{"frames_compared", psnr.size()},
                       {"psnr_db_mean", std::accumulate(psnr.begin(), psnr.end(), 0.0) / double(psnr.size())},
-                      {"psnr_db_min", *std::min_element(psnr.begin(), psnr.end())}};
+                      {"psnr_db_min", *std::min_element(psnr.begin(), psnr.end())},
+                      // The same cameras drawn as true geometry in the same run: a speed ratio
+                      // that machine load cannot skew (both sides see the same load).
+                      {"true_frame_ms_mean", std::accumulate(ref_ms.begin(), ref_ms.end(), 0.0) / double(ref_ms.size())},
+                      {"speedup_vs_true", (std::accumulate(ref_ms.begin(), ref_ms.end(), 0.0) / double(ref_ms.size())) /
+                                              std::max(1e-9, std::accumulate(frame_ms.begin(), frame_ms.end(), 0.0) / double(frame_ms.size()))}};
   }
   if (!write_json_atomic(o.report, j, err)) return std::fprintf(stderr, "canopy-bench: %s\n", err.c_str()), 3;
   std::fprintf(stderr, "canopy-bench: %s %lld frames, %.2f FPS mean, p95 %.1f ms -> %s\n",

@@ -192,17 +192,21 @@ void Engine::draw_planned(View& view, const std::vector<uint32_t>& visible, cons
       const auto& inst = batch_storage_[m * size_t(max_lods) + size_t(lod)];
       if (inst.empty()) continue;
       const gl::TreeBatch batch{&gpu_->mesh(m, lod), inst};
+      const double t0 = now_ms();
       timer.begin({kTrue, m, uint32_t(lod), uint32_t(inst.size())});
       renderer_.draw_trees(std::span<const gl::TreeBatch>(&batch, 1));
       timer.end();
+      s.true_ms += now_ms() - t0;
       s.triangles += gpu_->mesh(m, lod).triangles() * inst.size();
       s.true_draws += uint32_t(inst.size());
     }
   }
   if (!quads_.empty()) {
+    const double t0 = now_ms();
     timer.begin({kQuads, 0, 0, uint32_t(quads_.size())});
     atlas_.draw(quads_, vp, eye);
     timer.end();
+    s.quads_ms = now_ms() - t0;
     s.triangles += quads_.size() * 2;
   }
   s.impostors = plan.impostors;

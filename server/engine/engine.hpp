@@ -46,6 +46,7 @@ struct FrameRequest {
 
 struct FrameStats {
   double plan_ms = 0, bake_ms = 0, draw_ms = 0, total_ms = 0;
+  double true_ms = 0, quads_ms = 0;  // parts of draw_ms (exact on llvmpipe, where timers finish)
   uint32_t visible = 0, true_draws = 0, impostors = 0, bakes = 0, critical = 0;
   size_t triangles = 0;
   float scene_quality = 1.0f;

@@ -9,7 +9,7 @@
 namespace canopy::gl {
 namespace {
 
-constexpr int kMaxClasses = 6;
+constexpr int kMaxClasses = 8;
 
 constexpr const char* kQuadVertex = R"(#version 450 core
 layout(location = 0) in vec4 i_centre_tint;
@@ -18,7 +18,6 @@ layout(location = 2) in vec4 i_up_layer;
 layout(location = 3) in vec4 i_class;
 uniform mat4 u_view_proj;
 out vec2 v_uv;
-flat out int v_class;
 flat out float v_layer;
 flat out float v_tint;
 flat out float v_alpha;
@@ -27,7 +26,6 @@ void main() {
   vec2 c = kCorner[gl_VertexID];
   vec3 p = i_centre_tint.xyz + c.x * i_right_alpha.xyz + c.y * i_up_layer.xyz;
   v_uv = c * 0.5 + 0.5;
-  v_class = int(i_class.x + 0.5);
   v_layer = i_up_layer.w;
   v_tint = i_centre_tint.w;
   v_alpha = i_right_alpha.w;
@@ -36,28 +34,19 @@ void main() {
 
 constexpr const char* kQuadFragment = R"(#version 450 core
 in vec2 v_uv;
-flat in int v_class;
 flat in float v_layer;
 flat in float v_tint;
 flat in float v_alpha;
-uniform sampler2DArray u_tex[6];
+uniform sampler2DArray u_tex;
 out vec4 o_colour;
 void main() {
-  vec2 dx = dFdx(v_uv), dy = dFdy(v_uv);
-  vec3 uvw = vec3(v_uv, v_layer);
-  vec4 c;
-  switch (v_class) {
-    case 0: c = textureGrad(u_tex[0], uvw, dx, dy); break;
-    case 1: c = textureGrad(u_tex[1], uvw, dx, dy); break;
-    case 2: c = textureGrad(u_tex[2], uvw, dx, dy); break;
-    case 3: c = textureGrad(u_tex[3], uvw, dx, dy); break;
-    case 4: c = textureGrad(u_tex[4], uvw, dx, dy); break;
-    default: c = textureGrad(u_tex[5], uvw, dx, dy); break;
-  }
-  c.rgb *= v_tint;
-  c *= v_alpha;
-  if (c.a < 0.004) discard;
-  o_colour = c;
+  vec4 c = texture(u_tex, vec3(v_uv, v_layer));  // premultiplied colour
+  // Screen-door transparency: keep the fragment with probability alpha (texel coverage times
+  // the cross-fade weight). Averaged over pixels this preserves coverage like blending does,
+  // but needs no sorting and writes depth.
+  float ign = fract(52.9829189 * fract(dot(gl_FragCoord.xy, vec2(0.06711056, 0.00583715))));
+  if (c.a * v_alpha <= ign) discard;
+  o_colour = vec4(c.rgb / max(c.a, 1e-4) * v_tint, 1.0);
 })";
 
 constexpr const char* kMipVertex = R"(#version 450 core
@@ -91,15 +80,13 @@ GLuint make_array(int size, int layers) {
   GLuint tex = 0;
   glCreateTextures(GL_TEXTURE_2D_ARRAY, 1, &tex);
   glTextureStorage3D(tex, mip_levels(size), GL_RGBA8, size, size, layers);
-  glTextureParameteri(tex, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
+  // Bilinear within the nearest mip level: on llvmpipe, trilinear costs about 1.6x and 4x
+  // anisotropic about 2x more fill time for impostor quads (measured in canopy-bench, one
+  // run alternating settings), and quad fill is the largest part of an impostored frame there.
+  glTextureParameteri(tex, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_NEAREST);
   glTextureParameteri(tex, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
   glTextureParameteri(tex, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
   glTextureParameteri(tex, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
-  // Impostor quads are usually tall and narrow on screen while the texture is square: the
-  // footprint is anisotropic, and isotropic mip selection would blur along the long axis.
-  if (epoxy_has_gl_extension("GL_ARB_texture_filter_anisotropic") ||
-      epoxy_has_gl_extension("GL_EXT_texture_filter_anisotropic"))
-    glTextureParameterf(tex, GL_TEXTURE_MAX_ANISOTROPY_EXT, 8.0f);
   return tex;
 }
 
@@ -155,7 +142,7 @@ size_t ImpostorAtlas::bytes() const {
 bool ImpostorAtlas::init(const std::vector<SizeClass>& classes, std::string& error) {
   release();
   if (classes.empty() || classes.size() > kMaxClasses) {
-    error = "impostor atlas: between 1 and 6 size classes";
+    error = "impostor atlas: between 1 and 8 size classes";
     return false;
   }
   classes_ = classes;
@@ -323,9 +310,12 @@ void ImpostorAtlas::build_mips(Slot slot) {
 void ImpostorAtlas::draw(std::span<QuadDraw> quads, const glm::mat4& view_proj,
                          const glm::vec3& eye) {
   if (quads.empty()) return;
+  // Grouped by size class (one texture array bound per draw), front to back inside a class.
+  // Order between quads does not matter otherwise: they are depth-tested and write depth.
   std::sort(quads.begin(), quads.end(), [&](const QuadDraw& a, const QuadDraw& b) {
+    if (a.slot.size_class != b.slot.size_class) return a.slot.size_class < b.slot.size_class;
     const glm::vec3 da = a.centre - eye, db = b.centre - eye;
-    return glm::dot(da, da) > glm::dot(db, db);
+    return glm::dot(da, da) < glm::dot(db, db);
   });
   std::vector<glm::vec4> data;
   data.reserve(quads.size() * 4);
@@ -333,7 +323,7 @@ void ImpostorAtlas::draw(std::span<QuadDraw> quads, const glm::mat4& view_proj,
     data.emplace_back(q.centre, q.tint);
     data.emplace_back(q.right, q.alpha);
     data.emplace_back(q.up, float(q.slot.layer));
-    data.emplace_back(float(q.slot.size_class), 0, 0, 0);
+    data.emplace_back(0, 0, 0, 0);
   }
   const size_t bytes = data.size() * sizeof(glm::vec4);
   if (bytes > quad_cap_) {
@@ -348,21 +338,22 @@ void ImpostorAtlas::draw(std::span<QuadDraw> quads, const glm::mat4& view_proj,
   glUseProgram(quad_prog_);
   glUniformMatrix4fv(glGetUniformLocation(quad_prog_, "u_view_proj"), 1, GL_FALSE,
                      glm::value_ptr(view_proj));
-  const GLint units[kMaxClasses] = {0, 1, 2, 3, 4, 5};
-  glUniform1iv(glGetUniformLocation(quad_prog_, "u_tex"), kMaxClasses, units);
-  for (int i = 0; i < kMaxClasses; ++i)
-    glBindTextureUnit(GLuint(i), textures_[size_t(std::min(i, int(textures_.size()) - 1))]);
+  glUniform1i(glGetUniformLocation(quad_prog_, "u_tex"), 0);
   glEnable(GL_DEPTH_TEST);
-  glDepthFunc(GL_LEQUAL);
-  glDepthMask(GL_FALSE);
-  glDisable(GL_CULL_FACE);
-  glEnable(GL_BLEND);
-  glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
-  glBindVertexArray(quad_vao_);
-  glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, GLsizei(quads.size()));
-  glDisable(GL_BLEND);
-  glDepthMask(GL_TRUE);
   glDepthFunc(GL_LESS);
+  glDepthMask(GL_TRUE);
+  glDisable(GL_CULL_FACE);
+  glDisable(GL_BLEND);
+  glBindVertexArray(quad_vao_);
+  size_t first = 0;
+  while (first < quads.size()) {
+    const int cls = quads[first].slot.size_class;
+    size_t end = first;
+    while (end < quads.size() && quads[end].slot.size_class == cls) ++end;
+    glBindTextureUnit(0, textures_[size_t(cls)]);
+    glDrawArraysInstancedBaseInstance(GL_TRIANGLE_STRIP, 0, 4, GLsizei(end - first), GLuint(first));
+    first = end;
+  }
   glBindVertexArray(0);
 }
 

@@ -62,6 +62,7 @@ const std::vector<Field>& fields() {
       {"index_bin_deg", &Config::index_bin_deg, 0.0, false, 1.0, 90.0},
       {"carry_max_fraction", &Config::carry_max_fraction, 0.5, true, 0.0, 100.0},
       {"min_bakes_per_frame", &Config::min_bakes_per_frame, 1.0, true, 0.0, 1024.0},
+      {"min_bake_fraction", &Config::min_bake_fraction, 0.25, true, 0.0, 10.0},
       {"max_bakes_per_frame", &Config::max_bakes_per_frame, 64.0, false, 1.0, 1 << 20},
       {"roundrobin_per_frame", &Config::roundrobin_per_frame, 2.0, false, 1.0, 1 << 20},
       {"threshold_error", &Config::threshold_error, 0.25, false, 1e-6, 1.0},

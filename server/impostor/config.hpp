@@ -74,6 +74,10 @@ struct Config {
   PlannerKind planner = PlannerKind::gremm;
   float carry_max_fraction = 0;  // carried time bounded by this * frame budget [off] (default 0.5)
   int min_bakes_per_frame = 0;   // never starve: bakes forced per frame [off]        (default 1)
+  // Never starve, in time: the greedy may spend at least this fraction of the frame budget on
+  // bakes even when draws already fill the frame (objects without an impostor are drawn true
+  // until baked, which is what fills it: without a floor that state feeds itself) [off]
+  float min_bake_fraction = 0;   //                                                    (default 0.25)
   int max_bakes_per_frame = 0;   // safety cap on bakes in one frame                  (default 64)
   int roundrobin_per_frame = 0;  // roundrobin baseline: refreshes per frame          (default 2)
   float threshold_error = 0;     // threshold baseline: re-render when 1-q > this     (default 0.25)

@@ -149,12 +149,13 @@ TEST_F(RenderGL, BakedImpostorMatchesTrueGeometryFromTheBakingViewpoint) {
     const double overlap = iou(coverage(imp), coverage(truth), union_px);
     const double psnr = image::compare(imp, truth).psnr_db;
     EXPECT_GT(union_px, size_t(W * H) / 20) << "the tree covers a good part of the frame";
-    // Bilinear resampling of the 256^2 texture softens one-pixel leaves and twigs, so the
-    // images cannot be equal: measured here IoU 0.66 and 20-21 dB. Tried on purpose: the quad
-    // shifted by 2 px gives IoU 0.44-0.46 and 14.6-15.1 dB, 10 % too large 0.39-0.42 and 14.2-14.7.
-    EXPECT_GT(overlap, 0.55) << "object " << object;
-    EXPECT_GT(psnr, 18.0) << "object " << object;
-    if (overlap <= 0.55 || psnr <= 18.0 || std::getenv("CANOPY_KEEP_IMAGES")) {
+    // Resampling the 256^2 texture softens one-pixel leaves and twigs and the screen-door
+    // transparency adds dither, so the images cannot be equal: measured here IoU 0.73 and
+    // 18-19 dB. Tried on purpose: the quad shifted by 2 px gives IoU 0.38-0.39 and 13.5-14.1 dB,
+    // 10 % too large 0.38-0.40 and 13.1-13.7 dB.
+    EXPECT_GT(overlap, 0.6) << "object " << object;
+    EXPECT_GT(psnr, 16.0) << "object " << object;
+    if (overlap <= 0.6 || psnr <= 16.0 || std::getenv("CANOPY_KEEP_IMAGES")) {
       std::string e;
       std::filesystem::create_directories("tests/artifacts/gl");
       image::write_image(imp, "tests/artifacts/gl/bake-impostor.png", e);
