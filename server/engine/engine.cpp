@@ -75,6 +75,7 @@ class GlImpostorDevice final : public impostor::Device {
     in.instance = gpu.instance(r.object);
     in.radius = b.radius;
     in.height = b.height;
+    in.hull = engine_.forest_.models()[r.model].hull;
     const double t0 = now_ms();
     timer.begin({kBake, r.model, uint32_t(lod), 1});
     it->second = engine_.atlas_.bake(engine_.renderer_, gpu.mesh(r.model, lod), in, decode_slot(h));

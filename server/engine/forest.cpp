@@ -1,9 +1,37 @@
 #include "forest.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 
 namespace canopy::engine {
+
+std::vector<glm::vec3> support_points(std::span<const glm::vec3> points, int directions) {
+  std::vector<glm::vec3> out;
+  if (points.empty()) return out;
+  std::vector<uint32_t> best(size_t(std::max(1, directions)), 0);
+  std::vector<float> best_dot(best.size(), -1e30f);
+  std::vector<glm::vec3> dirs(best.size());
+  for (size_t k = 0; k < dirs.size(); ++k) {  // Fibonacci sphere: evenly spread directions
+    const float y = 1.0f - 2.0f * (float(k) + 0.5f) / float(dirs.size());
+    const float rr = std::sqrt(std::max(0.0f, 1.0f - y * y));
+    const float phi = float(k) * 2.39996323f;
+    dirs[k] = {rr * std::cos(phi), y, rr * std::sin(phi)};
+  }
+  for (uint32_t i = 0; i < points.size(); ++i) {
+    for (size_t k = 0; k < dirs.size(); ++k) {
+      const float d = glm::dot(points[i], dirs[k]);
+      if (d > best_dot[k]) {
+        best_dot[k] = d;
+        best[k] = i;
+      }
+    }
+  }
+  std::sort(best.begin(), best.end());
+  best.erase(std::unique(best.begin(), best.end()), best.end());
+  for (uint32_t i : best) out.push_back(points[i]);
+  return out;
+}
 
 std::unique_ptr<Forest> Forest::load(const std::string& scene_path, std::string& error) {
   auto r = scene::load_scene_file(scene_path, treegen::species_names());
@@ -39,6 +67,11 @@ std::unique_ptr<Forest> Forest::from_spec(const scene::SceneSpec& spec, std::str
     const double t0 = double(std::max<size_t>(1, m.tree.lods[0].triangles()));
     for (const treegen::Mesh& lod : m.tree.lods)
       m.lod_quality.push_back(float(std::max(1e-3, double(lod.triangles()) / t0)));
+    std::vector<glm::vec3> all;
+    for (const treegen::Primitive* p : {&m.tree.lods[0].wood, &m.tree.lods[0].leaves})
+      for (const treegen::Vertex& v : p->vertices)
+        all.emplace_back(v.position[0], v.position[1], v.position[2]);
+    m.hull = support_points(all);
     bounds.push_back({m.tree.bounds.radius, m.tree.bounds.height});
     f->models_.push_back(std::move(m));
   }

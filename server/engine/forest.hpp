@@ -17,6 +17,7 @@
 #pragma once
 
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -34,7 +35,13 @@ struct Model {
   std::string species;  // the scene's species name
   treegen::Tree tree;   // lods[0] finest
   std::vector<float> lod_quality;  // per LOD: triangles(lod) / triangles(0), in (0,1]
+  std::vector<glm::vec3> hull;     // support points of LOD0 (impostor frusta are fitted to them)
 };
+
+// Up to `directions` support points of `points` (the farthest point along each of a spread of
+// directions): a small set whose convex hull approximates the points' hull from the inside;
+// the error is under 1 % of the extent for 256 directions.
+std::vector<glm::vec3> support_points(std::span<const glm::vec3> points, int directions = 256);
 
 class Forest {
  public:

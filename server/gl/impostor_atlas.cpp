@@ -102,7 +102,8 @@ glm::vec3 unrotate_y(const glm::vec3& v, float c, float s) {
 QuadDraw place_quad(const BakedQuad& q, const InstanceGPU& inst, float model_height, Slot slot) {
   QuadDraw d;
   d.slot = slot;
-  d.centre = glm::vec3(inst.x, inst.y + 0.5f * model_height * inst.scale, inst.z);
+  d.centre = glm::vec3(inst.x, inst.y + 0.5f * model_height * inst.scale, inst.z) +
+             rotate_y(q.offset, inst.cos_yaw, inst.sin_yaw) * inst.scale;
   d.right = rotate_y(q.right, inst.cos_yaw, inst.sin_yaw) * inst.scale;
   d.up = rotate_y(q.up, inst.cos_yaw, inst.sin_yaw) * inst.scale;
   d.tint = inst.tint;
@@ -234,27 +235,39 @@ BakedQuad ImpostorAtlas::bake(ForestRenderer& renderer, const GpuMesh& mesh, con
   const glm::vec3 up_hint = std::abs(dir.y) > 0.999f ? glm::vec3(0, 0, -1) : glm::vec3(0, 1, 0);
   const glm::mat4 view = glm::lookAt(in.eye, centre, up_hint);
 
-  // Fit the frustum to the cylinder: 2 rings of 16 points, radius inflated to cover the chords.
-  const float ring = r / std::cos(3.14159265f / 16.0f);
-  float tan_x = 0, tan_y = 0, z_near = 1e30f, z_far = 0;
-  for (int k = 0; k < 16; ++k) {
-    const float a = float(k) * (6.2831853f / 16.0f);
-    for (float yy : {-0.5f * h, 0.5f * h}) {
-      const glm::vec3 p = centre + glm::vec3(ring * std::cos(a), yy, ring * std::sin(a));
-      const glm::vec4 v = view * glm::vec4(p, 1.0f);
-      const float depth = std::max(-v.z, 1e-3f);
-      tan_x = std::max(tan_x, std::abs(v.x) / depth);
-      tan_y = std::max(tan_y, std::abs(v.y) / depth);
-      z_near = std::min(z_near, depth);
-      z_far = std::max(z_far, depth);
+  // Fit an (asymmetric) frustum to the hull points, or to the cylinder (2 rings of 16 points,
+  // radius inflated to cover the chords): the image-plane extent in tangent units.
+  float x0 = 1e30f, x1 = -1e30f, y0 = 1e30f, y1 = -1e30f, z_near = 1e30f, z_far = 0;
+  auto extend = [&](const glm::vec3& p) {
+    const glm::vec4 v = view * glm::vec4(p, 1.0f);
+    const float depth = std::max(-v.z, 1e-3f);
+    x0 = std::min(x0, v.x / depth);
+    x1 = std::max(x1, v.x / depth);
+    y0 = std::min(y0, v.y / depth);
+    y1 = std::max(y1, v.y / depth);
+    z_near = std::min(z_near, depth);
+    z_far = std::max(z_far, depth);
+  };
+  const glm::vec3 base(inst.x, inst.y, inst.z);
+  if (!in.hull.empty()) {
+    for (const glm::vec3& m : in.hull) extend(base + rotate_y(m, inst.cos_yaw, inst.sin_yaw) * inst.scale);
+  } else {
+    const float ring = r / std::cos(3.14159265f / 16.0f);
+    for (int k = 0; k < 16; ++k) {
+      const float a = float(k) * (6.2831853f / 16.0f);
+      for (float yy : {-0.5f * h, 0.5f * h})
+        extend(centre + glm::vec3(ring * std::cos(a), yy, ring * std::sin(a)));
     }
   }
   const int size = classes_[size_t(slot.size_class)].size;
-  const float pad = float(size) / float(size - 2);  // one empty texel on every side
-  tan_x = std::min(tan_x * pad, 50.0f);
-  tan_y = std::min(tan_y * pad, 50.0f);
+  // One empty texel on every side (against bleeding) plus 2 % for hull points between the
+  // support directions.
+  const float pad = 1.02f * float(size) / float(size - 2);
+  const float cx = 0.5f * (x0 + x1), cy = 0.5f * (y0 + y1);
+  const float hx = std::clamp(0.5f * (x1 - x0) * pad, 1e-4f, 50.0f);
+  const float hy = std::clamp(0.5f * (y1 - y0) * pad, 1e-4f, 50.0f);
   const float n = std::max(z_near * 0.9f, 1e-3f), f = std::max(z_far * 1.1f, n * 2.0f);
-  const glm::mat4 proj = glm::frustum(-tan_x * n, tan_x * n, -tan_y * n, tan_y * n, n, f);
+  const glm::mat4 proj = glm::frustum((cx - hx) * n, (cx + hx) * n, (cy - hy) * n, (cy + hy) * n, n, f);
 
   glNamedFramebufferTextureLayer(fbo_, GL_COLOR_ATTACHMENT0, textures_[size_t(slot.size_class)], 0,
                                  slot.layer);
@@ -273,8 +286,9 @@ BakedQuad ImpostorAtlas::bake(ForestRenderer& renderer, const GpuMesh& mesh, con
   const glm::vec3 cam_up = glm::cross(cam_right, dir);
   const float s = inst.scale > 0 ? inst.scale : 1.0f;
   BakedQuad q;
-  q.right = unrotate_y(cam_right * (tan_x * dist), inst.cos_yaw, inst.sin_yaw) / s;
-  q.up = unrotate_y(cam_up * (tan_y * dist), inst.cos_yaw, inst.sin_yaw) / s;
+  q.offset = unrotate_y((cam_right * cx + cam_up * cy) * dist, inst.cos_yaw, inst.sin_yaw) / s;
+  q.right = unrotate_y(cam_right * (hx * dist), inst.cos_yaw, inst.sin_yaw) / s;
+  q.up = unrotate_y(cam_up * (hy * dist), inst.cos_yaw, inst.sin_yaw) / s;
   q.view_dir = unrotate_y(dir, inst.cos_yaw, inst.sin_yaw);
   q.distance = dist / s;
   return q;

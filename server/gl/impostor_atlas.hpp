@@ -50,11 +50,15 @@ struct BakeInput {
   InstanceGPU instance{};   // world placement of the instance used for the bake
   float radius = 1.0f;      // model-space bounding cylinder
   float height = 1.0f;
+  // Model-space points whose convex hull holds the model (e.g. engine::Model::hull): the
+  // frustum is fitted to them, which is tighter than the cylinder. Empty: fit the cylinder.
+  std::span<const glm::vec3> hull;
 };
 
 // The baked quad in the model's own frame (relative to the cylinder centre, unscaled, yaw 0):
 // draw it for any instance of the model by rotating/scaling these vectors.
 struct BakedQuad {
+  glm::vec3 offset{0.0f};     // quad centre relative to the cylinder centre
   glm::vec3 right{0.0f};      // half-width vector
   glm::vec3 up{0.0f};         // half-height vector
   glm::vec3 view_dir{0.0f};   // unit direction from the eye to the centre at bake time

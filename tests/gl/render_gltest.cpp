@@ -114,7 +114,10 @@ TEST_F(RenderGL, BakedImpostorMatchesTrueGeometryFromTheBakingViewpoint) {
   ASSERT_TRUE(atlas.init({{256, 2, 2}}, err)) << err;
   const treegen::Bounds b = forest_->models()[0].tree.bounds;
 
+  const std::vector<glm::vec3>& hull = forest_->models()[0].hull;
+  ASSERT_GT(hull.size(), 20u);
   for (uint32_t object : {0u, 3u}) {  // two instances: different yaw, scale and position
+   for (bool fit_hull : {false, true}) {  // frustum fitted to the cylinder, or to the hull
     const gl::InstanceGPU inst = gpu.instance(object);
     scene::Camera cam;
     const glm::vec3 centre(inst.x, inst.y + 0.5f * b.height * inst.scale, inst.z);
@@ -136,7 +139,10 @@ TEST_F(RenderGL, BakedImpostorMatchesTrueGeometryFromTheBakingViewpoint) {
     const gl::Slot slot = atlas.allocate(0);
     ASSERT_TRUE(slot.valid());
     const gl::BakedQuad q =
-        atlas.bake(renderer, gpu.mesh(0, 0), {cam.pos, inst, b.radius, b.height}, slot);
+        atlas.bake(renderer, gpu.mesh(0, 0),
+                   {cam.pos, inst, b.radius, b.height,
+                    fit_hull ? std::span<const glm::vec3>(hull) : std::span<const glm::vec3>()},
+                   slot);
     EXPECT_NEAR(glm::length(q.view_dir), 1.0f, 1e-4f);
     renderer.begin(fb, view, proj);
     gl::QuadDraw d = gl::place_quad(q, inst, b.height, slot);
@@ -153,16 +159,17 @@ TEST_F(RenderGL, BakedImpostorMatchesTrueGeometryFromTheBakingViewpoint) {
     // transparency adds dither, so the images cannot be equal: measured here IoU 0.73 and
     // 18-19 dB. Tried on purpose: the quad shifted by 2 px gives IoU 0.38-0.39 and 13.5-14.1 dB,
     // 10 % too large 0.38-0.40 and 13.1-13.7 dB.
-    EXPECT_GT(overlap, 0.6) << "object " << object;
-    EXPECT_GT(psnr, 16.0) << "object " << object;
+    EXPECT_GT(overlap, 0.6) << "object " << object << " hull " << fit_hull;
+    EXPECT_GT(psnr, 16.0) << "object " << object << " hull " << fit_hull;
     if (overlap <= 0.6 || psnr <= 16.0 || std::getenv("CANOPY_KEEP_IMAGES")) {
       std::string e;
       std::filesystem::create_directories("tests/artifacts/gl");
       image::write_image(imp, "tests/artifacts/gl/bake-impostor.png", e);
       image::write_image(truth, "tests/artifacts/gl/bake-truth.png", e);
     }
-    std::printf("object %u: impostor vs true geometry: coverage IoU %.3f over %zu px, PSNR %.1f dB\n",
-                object, overlap, union_px, psnr);
+    std::printf("object %u, frustum fitted to the %s: coverage IoU %.3f over %zu px, PSNR %.1f dB\n",
+                object, fit_hull ? "hull" : "cylinder", overlap, union_px, psnr);
+   }
   }
 }
 

@@ -84,3 +84,35 @@ TEST(Forest, VisibleIsConservativeAndTintIsBounded) {
 
 }  // namespace
 }  // namespace canopy::engine
+
+namespace canopy::engine {
+namespace {
+
+TEST(SupportPoints, ApproximateTheHullFromInside) {
+  std::string err;
+  auto f = Forest::from_text(
+      R"({"seed": 1, "species": [{"name": "t", "preset": "broadleaf", "seed": 4, "count": 1}]})", err);
+  ASSERT_TRUE(f) << err;
+  const Model& m = f->models()[0];
+  std::vector<glm::vec3> all;
+  for (const auto* p : {&m.tree.lods[0].wood, &m.tree.lods[0].leaves})
+    for (const auto& v : p->vertices) all.emplace_back(v.position[0], v.position[1], v.position[2]);
+  ASSERT_FALSE(m.hull.empty());
+  EXPECT_LE(m.hull.size(), 256u);
+  EXPECT_LT(m.hull.size() * 20, all.size()) << "a small subset";
+  const float extent = 2.0f * m.tree.bounds.radius + m.tree.bounds.height;
+  uint32_t s = 99;
+  for (int k = 0; k < 500; ++k) {  // random directions: the hull's support is within 1 %
+    auto r = [&] { return float((s = s * 1664525u + 1013904223u) >> 8) / float(1u << 24) - 0.5f; };
+    const glm::vec3 d = glm::normalize(glm::vec3(r(), r(), r()));
+    float best_all = -1e30f, best_hull = -1e30f;
+    for (const auto& p : all) best_all = std::max(best_all, glm::dot(p, d));
+    for (const auto& p : m.hull) best_hull = std::max(best_hull, glm::dot(p, d));
+    EXPECT_LE(best_hull, best_all + 1e-4f);
+    EXPECT_GE(best_hull, best_all - 0.01f * extent);
+  }
+  EXPECT_TRUE(support_points({}).empty());
+}
+
+}  // namespace
+}  // namespace canopy::engine
