@@ -307,7 +307,9 @@ void Planner::select_gremm(float free_ms) {
     options_.resize(reachable);
   }
   std::make_heap(options_.begin(), options_.end(), by_ratio);
-  float remaining = std::max(free_ms, cfg_.min_bake_fraction * plan_.budget_ms);
+  float remaining = cfg_.min_bake_fraction > 0.0f
+                        ? std::max(free_ms, cfg_.min_bake_fraction * plan_.budget_ms)
+                        : free_ms;
   const auto max_bakes = static_cast<std::size_t>(cfg_.max_bakes_per_frame);
   const auto min_bakes = static_cast<std::size_t>(cfg_.min_bakes_per_frame);
   while (!options_.empty() && chosen_.size() < max_bakes) {

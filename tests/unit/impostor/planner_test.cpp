@@ -150,6 +150,7 @@ TEST(ImpostorPlanner, NeverStarveWhenCriticalObjectsEatTheBudget) {
     Config c = quiet_config();
     c.initial_true_ms = 10.0f;
     c.min_bakes_per_frame = min_bakes;  // 0 = default (1), -1 = off
+    c.min_bake_fraction = -1.0f;        // this test is about the bake count rule alone
     RecordingDevice dev;
     Planner planner(c);
     // Three trees 3 m away (c = sqrt(2^2+4^2) = 4.47, within 1.25c): critical, 30 ms of true
@@ -168,6 +169,35 @@ TEST(ImpostorPlanner, NeverStarveWhenCriticalObjectsEatTheBudget) {
     } else {
       EXPECT_TRUE(p.bakes.empty());
       EXPECT_TRUE(p.draws[3].fallback);
+    }
+  }
+}
+
+TEST(ImpostorPlanner, MinBakeFractionReservesBakeTimeWhenDrawsFillTheFrame) {
+  // Three critical trees (model 0) cost 3 x 10 ms against a 20 ms budget: free time is
+  // negative. Five far trees of model 1 have no impostor; drawing one true costs 0.5 ms
+  // (learned), a bake 2 ms, so each bake costs 2 - (0.5 - quad 0.002) = 1.502 ms net.
+  // A floor of 0.3 x 20 = 6 ms admits 3 bakes (4.506 ms; a fourth would make 6.008);
+  // without the floor only the one forced bake happens.
+  for (float fraction : {0.3f, -1.0f}) {
+    Config c = quiet_config();
+    c.initial_true_ms = 10.0f;
+    c.initial_bake_ms = 2.0f;
+    c.min_bake_fraction = fraction;
+    RecordingDevice dev;
+    Planner planner(c);
+    planner.cost().observe_true(1, 0, 0.5f);
+    std::vector<VisibleObject> objs = {tree(0, {3, 0, 0}), tree(1, {-3, 0, 0}), tree(2, {0, 0, 3})};
+    for (uint32_t i = 0; i < 5; ++i) objs.push_back(tree(3 + i, {float(i) * 12.0f - 24.0f, 0, -60}, 1));
+    const FramePlan& p = planner.plan(input(camera_at({0, 0, 0}), objs, 20.0f), dev);
+    EXPECT_EQ(p.critical, 3u);
+    EXPECT_LT(p.free_ms, 0.0f);
+    if (fraction > 0) {
+      EXPECT_EQ(p.bakes.size(), 3u);
+      for (const BakeItem& b : p.bakes) EXPECT_FALSE(b.forced);
+    } else {
+      EXPECT_EQ(p.bakes.size(), 1u);
+      EXPECT_TRUE(p.bakes[0].forced);
     }
   }
 }
