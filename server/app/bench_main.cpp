@@ -140,7 +140,9 @@ int run(const Options& o) {
     if (ec) return std::fprintf(stderr, "canopy-bench: --frames: %s\n", ec.message().c_str()), 3;
   }
 
-  auto ctx = gl::Context::create({.platform = o.platform, .debug = false});
+  gl::ContextOptions copts;
+  copts.platform = o.platform;
+  auto ctx = gl::Context::create(copts);
   if (!ctx) return std::fprintf(stderr, "canopy-bench: %s\n", ctx.error().c_str()), 1;
   std::fprintf(stderr, "canopy-bench: %s\n", ctx->describe().c_str());
   engine::Engine eng(*forest);

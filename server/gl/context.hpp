@@ -37,7 +37,11 @@ const char* platform_name(Platform p);
 
 struct ContextOptions {
   Platform platform = Platform::Auto;
-  bool debug = false;  // KHR_debug output to stderr (on by default in debug builds)
+#ifdef CANOPY_GL_DEBUG
+  bool debug = true;   // KHR_debug output to stderr: on by default in debug builds
+#else
+  bool debug = false;
+#endif
 };
 
 struct ContextInfo {
