@@ -1,0 +1,210 @@
+#include "stream/http_util.hpp"
+
+#include <cstdio>
+#include <filesystem>
+
+namespace canopy::stream {
+
+namespace {
+
+int hex_value(char c) {
+  if (c >= '0' && c <= '9') return c - '0';
+  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+  if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+  return -1;
+}
+
+// Every '/'-separated segment must be a plain name: no "", ".", "..", hidden or odd characters.
+bool safe_segments(std::string_view path) {
+  size_t i = 1;
+  while (i <= path.size()) {
+    const size_t j = std::min(path.find('/', i), path.size());
+    const std::string_view seg = path.substr(i, j - i);
+    if (!seg.empty() && seg.front() == '.') return false;
+    for (char c : seg)
+      if (c == '\\' || c == '\0' || static_cast<unsigned char>(c) < 0x20) return false;
+    i = j + 1;
+  }
+  return true;
+}
+
+bool inside(const std::filesystem::path& root, const std::filesystem::path& p) {
+  auto r = root.begin(), q = p.begin();
+  for (; r != root.end(); ++r, ++q)
+    if (q == p.end() || *q != *r) return false;
+  return true;
+}
+
+}  // namespace
+
+bool percent_decode(std::string_view in, std::string& out) {
+  out.clear();
+  for (size_t i = 0; i < in.size(); ++i) {
+    if (in[i] != '%') {
+      out += in[i];
+      continue;
+    }
+    if (i + 2 >= in.size()) return false;
+    const int hi = hex_value(in[i + 1]), lo = hex_value(in[i + 2]);
+    if (hi < 0 || lo < 0) return false;
+    const char c = static_cast<char>(hi * 16 + lo);
+    if (c == '\0') return false;
+    out += c;
+    i += 2;
+  }
+  return true;
+}
+
+std::string_view mime_type(std::string_view path) {
+  const size_t dot = path.rfind('.');
+  const std::string_view ext = dot == std::string_view::npos ? "" : path.substr(dot + 1);
+  if (ext == "html" || ext == "htm") return "text/html; charset=utf-8";
+  if (ext == "js" || ext == "mjs") return "text/javascript; charset=utf-8";
+  if (ext == "css") return "text/css; charset=utf-8";
+  if (ext == "json" || ext == "map") return "application/json";
+  if (ext == "svg") return "image/svg+xml";
+  if (ext == "png") return "image/png";
+  if (ext == "jpg" || ext == "jpeg") return "image/jpeg";
+  if (ext == "ico") return "image/x-icon";
+  if (ext == "wasm") return "application/wasm";
+  if (ext == "txt" || ext == "md") return "text/plain; charset=utf-8";
+  if (ext == "woff2") return "font/woff2";
+  return "application/octet-stream";
+}
+
+StaticFile resolve_static(const std::string& root, std::string_view uri_path) {
+  StaticFile f;
+  if (uri_path.empty() || uri_path.front() != '/' || uri_path.size() > 1024) {
+    f.status = StaticStatus::bad_request;
+    return f;
+  }
+  std::string decoded;
+  if (!percent_decode(uri_path, decoded)) {
+    f.status = StaticStatus::bad_request;
+    return f;
+  }
+  // Checked before and after decoding, so neither "/../" nor "/%2e%2e/" gets through.
+  if (!safe_segments(uri_path) || !safe_segments(decoded) || decoded.find("//") != std::string::npos) {
+    f.status = StaticStatus::forbidden;
+    return f;
+  }
+  if (decoded.back() == '/') decoded += "index.html";
+  std::error_code ec;
+  const std::filesystem::path canon_root = std::filesystem::weakly_canonical(root, ec);
+  if (ec) return f;
+  const std::filesystem::path candidate = std::filesystem::path(root) / decoded.substr(1);
+  const std::filesystem::path canon = std::filesystem::weakly_canonical(candidate, ec);
+  if (ec) return f;
+  if (!inside(canon_root, canon)) {
+    f.status = StaticStatus::forbidden;
+    return f;
+  }
+  if (!std::filesystem::is_regular_file(canon, ec)) return f;  // not_found
+  f.status = StaticStatus::ok;
+  f.path = canon.string();
+  f.mime = std::string(mime_type(f.path));
+  return f;
+}
+
+Histogram::Histogram(std::vector<double> bounds) : bounds_(std::move(bounds)), counts_(bounds_.size() + 1, 0) {}
+
+void Histogram::observe(double v) {
+  size_t i = 0;
+  while (i < bounds_.size() && v > bounds_[i]) ++i;
+  ++counts_[i];
+  sum_ += v;
+  ++count_;
+}
+
+void Histogram::write(std::string& out, const std::string& name, const std::string& help) const {
+  out += "# HELP " + name + " " + help + "\n# TYPE " + name + " histogram\n";
+  std::uint64_t cum = 0;
+  char line[160];
+  for (size_t i = 0; i < bounds_.size(); ++i) {
+    cum += counts_[i];
+    std::snprintf(line, sizeof line, "%s_bucket{le=\"%g\"} %llu\n", name.c_str(), bounds_[i],
+                  static_cast<unsigned long long>(cum));
+    out += line;
+  }
+  cum += counts_.back();
+  std::snprintf(line, sizeof line, "%s_bucket{le=\"+Inf\"} %llu\n%s_sum %.9g\n%s_count %llu\n", name.c_str(),
+                static_cast<unsigned long long>(cum), name.c_str(), sum_, name.c_str(),
+                static_cast<unsigned long long>(count_));
+  out += line;
+}
+
+namespace {
+std::vector<double> time_buckets() {
+  return {0.001, 0.002, 0.003, 0.005, 0.0075, 0.01, 0.015, 0.02, 0.033, 0.05, 0.075, 0.1, 0.2, 0.5, 1.0};
+}
+void counter(std::string& out, const char* name, const char* help, std::uint64_t v, const char* type = "counter") {
+  char line[320];
+  std::snprintf(line, sizeof line, "# HELP %s %s\n# TYPE %s %s\n%s %llu\n", name, help, name, type, name,
+                static_cast<unsigned long long>(v));
+  out += line;
+}
+}  // namespace
+
+ServerMetrics::ServerMetrics()
+    : frame_(time_buckets()), render_(time_buckets()), encode_(time_buckets()), latency_(time_buckets()) {}
+
+void ServerMetrics::frame_sent(std::size_t bytes, double frame_s, double render_s, double encode_s,
+                               double latency_s) {
+  std::lock_guard lock(mu_);
+  ++frames_sent_;
+  bytes_sent_ += bytes;
+  frame_.observe(frame_s);
+  render_.observe(render_s);
+  encode_.observe(encode_s);
+  latency_.observe(latency_s);
+}
+
+void ServerMetrics::frame_dropped() {
+  std::lock_guard lock(mu_);
+  ++frames_dropped_;
+}
+
+void ServerMetrics::session_opened() {
+  std::lock_guard lock(mu_);
+  ++sessions_total_;
+}
+
+void ServerMetrics::session_rejected(std::string_view reason) {
+  std::lock_guard lock(mu_);
+  if (reason == "server_full") ++rejected_full_;
+  else ++rejected_auth_;
+}
+
+void ServerMetrics::protocol_error() {
+  std::lock_guard lock(mu_);
+  ++protocol_errors_;
+}
+
+void ServerMetrics::cache(std::uint64_t bytes, std::uint64_t entries) {
+  std::lock_guard lock(mu_);
+  cache_bytes_ = bytes;
+  cache_entries_ = entries;
+}
+
+std::string ServerMetrics::prometheus(int sessions, int capacity) const {
+  std::lock_guard lock(mu_);
+  std::string out;
+  counter(out, "canopy_sessions", "Open streaming sessions.", static_cast<std::uint64_t>(sessions), "gauge");
+  counter(out, "canopy_sessions_capacity", "max_sessions.", static_cast<std::uint64_t>(capacity), "gauge");
+  counter(out, "canopy_sessions_total", "Sessions accepted since start.", sessions_total_);
+  counter(out, "canopy_sessions_rejected_full_total", "Connections closed with 1013 (server full).", rejected_full_);
+  counter(out, "canopy_sessions_rejected_auth_total", "Connections refused for origin/token.", rejected_auth_);
+  counter(out, "canopy_protocol_errors_total", "Protocol error messages sent.", protocol_errors_);
+  counter(out, "canopy_frames_sent_total", "Binary frames written to sockets.", frames_sent_);
+  counter(out, "canopy_frames_dropped_total", "Frames replaced by a newer one before sending.", frames_dropped_);
+  counter(out, "canopy_bytes_sent_total", "Binary frame bytes written.", bytes_sent_);
+  counter(out, "canopy_impostor_cache_bytes", "Impostor cache bytes, all views.", cache_bytes_, "gauge");
+  counter(out, "canopy_impostor_cache_entries", "Impostor cache entries, all views.", cache_entries_, "gauge");
+  frame_.write(out, "canopy_frame_seconds", "Server time per frame: render + readback + encode.");
+  render_.write(out, "canopy_render_seconds", "Render + readback time per frame.");
+  encode_.write(out, "canopy_encode_seconds", "JPEG encode time per frame.");
+  latency_.write(out, "canopy_latency_seconds", "Camera received -> frame sent.");
+  return out;
+}
+
+}  // namespace canopy::stream

@@ -1,0 +1,79 @@
+// canopy::stream HTTP helpers — static-file path resolution, content types, security headers,
+// and the Prometheus metrics registry of the server.
+//
+// USAGE
+//   StaticFile f = resolve_static("/srv/client-web", "/js/app.mjs");
+//   if (f.status == StaticStatus::ok) serve(f.path, f.mime);   // else 400/403/404
+//   ServerMetrics m;  m.frame_sent(bytes, frame_s, render_s, encode_s, latency_s);
+//   std::string text = m.prometheus(sessions, capacity);
+// resolve_static refuses: a path not starting with '/', longer than 1024 bytes, holding NUL,
+// a backslash, a '..' or hidden ('.'-prefixed) segment (also after %-decoding), or resolving
+// (symlinks followed) outside the root. "/" and "/dir/" mean index.html.
+// DOES NOT
+//   Touch sockets or read file contents (the lws layer sends the file).
+// THREADING
+//   resolve_static/mime_type: pure, any thread. ServerMetrics: every method is thread-safe
+//   (one internal mutex); the encoder, render and service threads all report into it.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <mutex>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace canopy::stream {
+
+enum class StaticStatus { ok, bad_request, forbidden, not_found };
+
+struct StaticFile {
+  StaticStatus status = StaticStatus::not_found;
+  std::string path;  // absolute, canonical, inside the root (status ok)
+  std::string mime;
+};
+
+StaticFile resolve_static(const std::string& root, std::string_view uri_path);
+std::string_view mime_type(std::string_view path);
+// Decodes %XX escapes; false on a malformed escape or an encoded NUL.
+bool percent_decode(std::string_view in, std::string& out);
+
+// Headers every HTTP response carries (besides Content-Type/Length).
+inline constexpr std::string_view kContentSecurityPolicy =
+    "default-src 'self'; connect-src 'self' ws: wss:; img-src 'self' blob: data:; "
+    "style-src 'self' 'unsafe-inline'; object-src 'none'; base-uri 'none'; frame-ancestors 'none'";
+
+// A Prometheus histogram with fixed upper bounds (seconds).
+class Histogram {
+ public:
+  explicit Histogram(std::vector<double> bounds);
+  void observe(double v);
+  void write(std::string& out, const std::string& name, const std::string& help) const;
+
+ private:
+  std::vector<double> bounds_;
+  std::vector<std::uint64_t> counts_;  // per bucket (not cumulative); last = +Inf
+  double sum_ = 0.0;
+  std::uint64_t count_ = 0;
+};
+
+class ServerMetrics {
+ public:
+  ServerMetrics();
+  void frame_sent(std::size_t bytes, double frame_s, double render_s, double encode_s, double latency_s);
+  void frame_dropped();
+  void session_opened();
+  void session_rejected(std::string_view reason);  // full, unauthorized, ...
+  void protocol_error();
+  void cache(std::uint64_t bytes, std::uint64_t entries);  // impostor cache totals (render thread)
+  std::string prometheus(int sessions, int capacity) const;
+
+ private:
+  mutable std::mutex mu_;
+  std::uint64_t frames_sent_ = 0, frames_dropped_ = 0, bytes_sent_ = 0;
+  std::uint64_t sessions_total_ = 0, rejected_full_ = 0, rejected_auth_ = 0, protocol_errors_ = 0;
+  std::uint64_t cache_bytes_ = 0, cache_entries_ = 0;
+  Histogram frame_, render_, encode_, latency_;
+};
+
+}  // namespace canopy::stream

@@ -1,0 +1,118 @@
+#include "stream/pacing.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace canopy::stream {
+
+Pacer::Pacer(const PacerConfig& config) : config_(config) { set_target_fps(config.target_fps); }
+
+void Pacer::set_target_fps(double fps) {
+  config_.target_fps = std::isfinite(fps) && fps > 0.0 ? std::clamp(fps, 0.1, 1000.0) : 30.0;
+}
+
+std::int64_t Pacer::period_us() const {
+  return static_cast<std::int64_t>(std::llround(1e6 / config_.target_fps));
+}
+
+void Pacer::on_camera(std::int64_t now_us) {
+  dirty_ = true;
+  refine_pending_ = true;
+  camera_seen_ = true;
+  last_camera_us_ = now_us;
+}
+
+void Pacer::on_change() {
+  dirty_ = true;
+  refine_pending_ = true;
+}
+
+void Pacer::prune(std::int64_t now_us) {
+  while (!unacked_.empty() && now_us - unacked_.front().second >= config_.ack_timeout_us)
+    unacked_.pop_front();
+}
+
+Decision Pacer::decide(std::int64_t now_us) {
+  prune(now_us);
+  const std::uint32_t busy = queued_ + unacked();
+  if (busy >= config_.max_in_flight) {
+    // Wait for an ack, a send, or the oldest unacked frame to time out.
+    if (!unacked_.empty()) return {FrameKind::none, unacked_.front().second + config_.ack_timeout_us};
+    return {};
+  }
+  const std::int64_t next_allowed = ever_started_ ? last_start_us_ + period_us() : now_us;
+  const bool still = !camera_seen_ || now_us - last_camera_us_ >= config_.still_us;
+  if (dirty_) {
+    // A settings change or the spawn view while the camera is still goes straight to refined.
+    return {still ? FrameKind::refined : FrameKind::moving, std::max(next_allowed, std::int64_t{0})};
+  }
+  if (refine_pending_) {
+    const std::int64_t still_at = camera_seen_ ? last_camera_us_ + config_.still_us : now_us;
+    return {FrameKind::refined, std::max(next_allowed, still_at)};
+  }
+  return {};
+}
+
+void Pacer::on_render_start(FrameKind kind, std::int64_t now_us) {
+  if (kind == FrameKind::none) return;
+  dirty_ = false;
+  if (kind == FrameKind::refined) refine_pending_ = false;
+  ever_started_ = true;
+  last_start_us_ = now_us;
+  ++queued_;
+}
+
+void Pacer::on_discarded() {
+  if (queued_ > 0) --queued_;
+}
+
+void Pacer::on_sent(std::uint32_t frame_id, std::int64_t now_us) {
+  if (queued_ > 0) --queued_;
+  unacked_.emplace_back(frame_id, now_us);
+  // Bounded whatever the caller does: never more entries than the flow-control window.
+  while (unacked_.size() > std::max<std::uint32_t>(config_.max_in_flight, 1)) unacked_.pop_front();
+}
+
+bool Pacer::on_ack(std::uint32_t frame_id) {
+  // Acks are cumulative: acking frame N also releases every earlier frame still in flight.
+  const auto it = std::find_if(unacked_.begin(), unacked_.end(),
+                               [&](const auto& e) { return e.first == frame_id; });
+  if (it == unacked_.end()) return false;
+  unacked_.erase(unacked_.begin(), it + 1);
+  return true;
+}
+
+void RateWindow::roll(std::int64_t now_us) {
+  const std::int64_t window = now_us / 1'000'000;
+  if (window != window_start_) {
+    window_start_ = window;
+    count_ = 0;
+  }
+}
+
+bool RateWindow::allow(std::int64_t now_us) {
+  roll(now_us);
+  if (count_ >= limit_) {
+    count_ = limit_ + 1;  // remember that something was refused in this window
+    return false;
+  }
+  ++count_;
+  return true;
+}
+
+bool RateWindow::report_due(std::int64_t now_us) {
+  roll(now_us);
+  if (count_ <= limit_ || last_report_window_ == window_start_) return false;
+  last_report_window_ = window_start_;
+  return true;
+}
+
+bool ErrorBudget::add(std::int64_t now_us) {
+  errors_.push_back(now_us);
+  while (!errors_.empty() && now_us - errors_.front() >= window_us_) errors_.pop_front();
+  return static_cast<int>(errors_.size()) > budget_;
+}
+
+bool ErrorBudget::may_reply(std::int64_t now_us) { return reply_window_.allow(now_us); }
+
+}  // namespace canopy::stream

@@ -1,0 +1,116 @@
+// canopy::stream pacing and flow control — pure logic, no sockets, no GL, no clock of its own.
+//
+// PURPOSE
+//   Decides, per session, WHEN the render thread should draw the next frame and WHAT kind it
+//   is (a "moving" frame at the lower JPEG quality, or the full-quality "refined" still frame
+//   after the camera stopped), and enforces flow control: at most `max_in_flight` frames per
+//   session are either in the pipeline (rendering/encoding/waiting for the socket) or sent and
+//   not yet acked. A frame that was never acked stops counting after `ack_timeout_us`, so a
+//   client that does not ack still receives (fewer) frames. Also: RateWindow (messages per
+//   second) and ErrorBudget (SPEC.md section 6: 10 errors / 10 s, 10 replies / s).
+// USAGE
+//   Pacer p({.target_fps = 30});
+//   p.on_camera(now);                            // a camera message arrived
+//   Decision d = p.decide(now);                  // kind none: wait for an event (or d.due_us)
+//   if (d.kind != FrameKind::none && d.due_us <= now) { p.on_render_start(d.kind, now); ... }
+//   p.on_sent(frame_id, now) / p.on_discarded() / p.on_ack(frame_id)
+// DOES NOT
+//   Lock, sleep, read a clock or know about sessions: every time is an argument (µs, any
+//   monotonic epoch), so the unit tests drive it with a fake clock.
+// THREADING
+//   Not thread-safe. In the server each Pacer lives inside a stream::Session and is only
+//   touched with that session's mutex held (service thread, render thread, encoder threads).
+#pragma once
+
+#include <cstdint>
+#include <deque>
+#include <utility>
+
+namespace canopy::stream {
+
+enum class FrameKind : std::uint8_t { none, moving, refined };
+
+struct PacerConfig {
+  double target_fps = 30.0;             // frames per second while there is something to draw
+  std::uint32_t max_in_flight = 2;      // pipeline + sent-but-unacked frames
+  std::int64_t still_us = 100'000;      // camera quiet this long -> the refined frame is due
+  std::int64_t ack_timeout_us = 1'000'000;  // an unacked frame stops blocking after this
+};
+
+struct Decision {
+  FrameKind kind = FrameKind::none;
+  std::int64_t due_us = -1;  // when to render (kind != none) or to ask again (kind none); -1: on an event
+};
+
+class Pacer {
+ public:
+  explicit Pacer(const PacerConfig& config = {});
+
+  void set_target_fps(double fps);
+  double target_fps() const { return config_.target_fps; }
+  std::int64_t period_us() const;
+
+  void on_camera(std::int64_t now_us);  // the view moved: draw, then refine when it stops
+  void on_change();                     // settings changed: draw once more (refined if still)
+
+  // What to do now. Prunes acks that timed out (hence not const).
+  Decision decide(std::int64_t now_us);
+
+  void on_render_start(FrameKind kind, std::int64_t now_us);  // a frame enters the pipeline
+  void on_discarded();                         // a pipeline frame was dropped unsent
+  void on_sent(std::uint32_t frame_id, std::int64_t now_us);  // a pipeline frame hit the socket
+  bool on_ack(std::uint32_t frame_id);         // false: not a frame in flight (ignored)
+
+  std::uint32_t queued() const { return queued_; }
+  std::uint32_t unacked() const { return static_cast<std::uint32_t>(unacked_.size()); }
+
+ private:
+  void prune(std::int64_t now_us);
+
+  PacerConfig config_;
+  bool dirty_ = true;             // something new to draw (starts true: the spawn frame)
+  bool refine_pending_ = true;    // the refined frame for the current view is not drawn yet
+  bool ever_started_ = false;
+  std::int64_t last_camera_us_ = 0;
+  bool camera_seen_ = false;
+  std::int64_t last_start_us_ = 0;
+  std::uint32_t queued_ = 0;
+  std::deque<std::pair<std::uint32_t, std::int64_t>> unacked_;  // (frame id, send time)
+};
+
+// Counts events in fixed one-second windows: allow() is false beyond `per_second`.
+class RateWindow {
+ public:
+  explicit RateWindow(std::uint32_t per_second = 240) : limit_(per_second) {}
+  bool allow(std::int64_t now_us);
+  // True at most once per window in which allow() refused something.
+  bool report_due(std::int64_t now_us);
+
+ private:
+  void roll(std::int64_t now_us);
+  std::uint32_t limit_;
+  std::int64_t window_start_ = -1;
+  std::uint32_t count_ = 0;
+  std::int64_t last_report_window_ = -2;
+};
+
+// SPEC.md section 6: more than `budget` non-fatal errors within `window_us` closes the session;
+// at most `replies_per_second` error messages are sent.
+class ErrorBudget {
+ public:
+  explicit ErrorBudget(int budget = 10, std::int64_t window_us = 10'000'000, int replies_per_second = 10)
+      : budget_(budget), window_us_(window_us),
+        reply_window_(static_cast<std::uint32_t>(replies_per_second > 0 ? replies_per_second : 1)) {}
+  // Records one error; returns true when the budget is now exhausted (close the session).
+  bool add(std::int64_t now_us);
+  // True when an `error` reply may be sent now (and counts it).
+  bool may_reply(std::int64_t now_us);
+
+ private:
+  int budget_;
+  std::int64_t window_us_;
+  std::deque<std::int64_t> errors_;
+  RateWindow reply_window_;
+};
+
+}  // namespace canopy::stream

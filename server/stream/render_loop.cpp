@@ -1,0 +1,266 @@
+#include "stream/render_loop.hpp"
+
+#include <cmath>
+#include <cstring>
+#include <map>
+#include <unordered_map>
+
+#include "codec/jpeg.hpp"
+#include "engine/engine.hpp"
+#include "gl/readback.hpp"
+#include "gl/shader.hpp"
+
+namespace canopy::stream {
+
+namespace {
+
+double ms_between(std::int64_t a_us, std::int64_t b_us) { return double(b_us - a_us) / 1000.0; }
+
+scene::Camera to_camera(const protocol::CameraPose& p) {
+  scene::Camera c;
+  c.pos = glm::vec3(float(p.pos[0]), float(p.pos[1]), float(p.pos[2]));
+  c.yaw = float(p.yaw);
+  c.pitch = float(p.pitch);
+  c.fov = float(p.fov);
+  return c;
+}
+
+std::uint32_t clamp_u32(double v) { return v <= 0 ? 0u : v >= 4e9 ? 4000000000u : std::uint32_t(v); }
+
+struct ViewState {
+  engine::View view;
+  float last_frame_ms = 0.0f;
+};
+
+}  // namespace
+
+RenderLoop::RenderLoop(const engine::Forest& forest, const impostor::Config& cfg, Hub& hub, ServerMetrics& metrics,
+                       const RenderConfig& rc)
+    : forest_(forest), cfg_(cfg), hub_(hub), metrics_(metrics), rc_(rc) {}
+
+RenderLoop::~RenderLoop() { stop(); }
+
+bool RenderLoop::start(std::string& error) {
+  render_thread_ = std::thread([this] { render_main(); });
+  std::unique_lock lock(state_mu_);
+  state_cv_.wait(lock, [&] { return state_ != 0; });
+  if (state_ < 0) {
+    error = start_error_;
+    lock.unlock();
+    stop();
+    return false;
+  }
+  lock.unlock();
+  for (int i = 0; i < std::max(1, rc_.encoder_threads); ++i) encoders_.emplace_back([this] { encode_main(); });
+  return true;
+}
+
+void RenderLoop::stop() {
+  {
+    std::lock_guard lock(job_mu_);  // under the queue lock: no encoder can miss the wake-up
+    stop_ = true;
+  }
+  hub_.notify_render();
+  job_cv_.notify_all();
+  if (render_thread_.joinable()) render_thread_.join();
+  for (auto& t : encoders_)
+    if (t.joinable()) t.join();
+  encoders_.clear();
+  std::lock_guard lock(job_mu_);
+  jobs_.clear();
+}
+
+std::string RenderLoop::gl_renderer() const {
+  std::lock_guard lock(state_mu_);
+  return gl_renderer_;
+}
+
+// ---- render thread ----
+void RenderLoop::render_main() {
+  auto ctx = gl::Context::create({.platform = rc_.platform, .debug = false});
+  std::unique_ptr<engine::Engine> eng;
+  std::string err;
+  if (ctx) {
+    eng = std::make_unique<engine::Engine>(forest_);
+    if (!eng->init(cfg_, err)) eng.reset();
+  } else {
+    err = ctx.error();
+  }
+  {
+    std::lock_guard lock(state_mu_);
+    state_ = eng ? 1 : -1;
+    start_error_ = err;
+    if (ctx) gl_renderer_ = ctx->info().renderer;
+  }
+  state_cv_.notify_all();
+  if (!eng) return;
+
+  std::unordered_map<std::uint64_t, ViewState> views;
+  std::map<std::pair<int, int>, gl::Framebuffer> fbs;
+  std::int64_t next_cache_report = 0;
+
+  while (!stop_) {
+    const auto sessions = hub_.snapshot();
+    // Forget views of sessions that left (their cache entries go with the planner).
+    for (auto it = views.begin(); it != views.end();) {
+      const bool live = std::any_of(sessions.begin(), sessions.end(), [&](const auto& s) { return s->id == it->first; });
+      it = live ? std::next(it) : views.erase(it);
+    }
+    if (fbs.size() > 8) fbs.clear();  // many sizes seen: start over rather than hoard memory
+
+    // Earliest deadline first.
+    const std::int64_t now = now_us();
+    std::shared_ptr<Session> best;
+    FrameKind best_kind = FrameKind::none;
+    std::int64_t best_due = 0, wake = now + 100'000;
+    for (const auto& s : sessions) {
+      std::lock_guard lock(s->mu);
+      if (s->closed) continue;
+      const Decision d = s->pacer.decide(now);
+      if (d.kind != FrameKind::none && d.due_us <= now) {
+        if (!best || d.due_us < best_due) best = s, best_kind = d.kind, best_due = d.due_us;
+      } else if (d.due_us >= 0) {
+        wake = std::min(wake, d.due_us);
+      }
+    }
+    if (now >= next_cache_report) {
+      std::uint64_t bytes = 0, entries = 0;
+      for (const auto& [id, vs] : views) {
+        const auto cs = vs.view.planner().cache().stats();
+        bytes += cs.bytes;
+        entries += cs.entries;
+      }
+      metrics_.cache(bytes, entries);
+      next_cache_report = now + 1'000'000;
+    }
+    if (!best) {
+      hub_.wait_render(wake);
+      continue;
+    }
+
+    // Snapshot what to draw; the Pacer counts the frame as in the pipeline from now on.
+    Job job;
+    protocol::CameraPose pose;
+    protocol::EffectiveSettings set;
+    const std::int64_t t0 = now_us();
+    {
+      std::lock_guard lock(best->mu);
+      pose = best->pose;
+      set = best->settings;
+      best->pacer.on_render_start(best_kind, t0);
+      job.render_no = ++best->render_no;
+      job.header.camera_seq = best->camera_seq;
+      job.header.recv_us = best->camera_recv_us;
+      job.quality = best_kind == FrameKind::refined ? set.quality : std::min(set.quality, best->moving_quality);
+    }
+    auto vit = views.find(best->id);
+    if (vit == views.end()) vit = views.emplace(best->id, ViewState{eng->make_view(), 0.0f}).first;
+    auto fit = fbs.find({set.width, set.height});
+    if (fit == fbs.end()) fit = fbs.emplace(std::make_pair(set.width, set.height), gl::Framebuffer(set.width, set.height)).first;
+
+    const bool refined = best_kind == FrameKind::refined;
+    engine::FrameRequest req;
+    req.camera = to_camera(pose);
+    req.mode = set.mode == protocol::Mode::true_geometry ? engine::Mode::True : engine::Mode::Impostor;
+    // The still frame gets a larger frame budget, so the planner refreshes more impostors.
+    req.target_fps = float(refined ? std::max(1.0, set.target_fps / 2.0) : set.target_fps);
+    req.now_ms = double(t0) / 1000.0;
+    req.last_frame_ms = vit->second.last_frame_ms;
+    const engine::FrameStats st = eng->render(vit->second.view, req, fit->second);
+    gl::Readback::read_now(fit->second, job.image);
+    const std::int64_t t1 = now_us();
+    job.render_ms = ms_between(t0, t1);
+    vit->second.last_frame_ms = float(job.render_ms);
+    const impostor::MetricsReport m = vit->second.view.metrics();
+    {
+      std::lock_guard lock(best->mu);
+      best->impostors_displayed = st.impostors;
+      best->scene_quality = st.scene_quality;
+      best->failure_rate = m.failure_rate;
+      best->window.impostors_rendered += st.bakes;
+    }
+    job.header.width = std::uint16_t(job.image.width);
+    job.header.height = std::uint16_t(job.image.height);
+    job.header.render_us = clamp_u32(job.render_ms * 1000.0);
+    job.header.flags = std::uint8_t((refined ? protocol::kFlagRefined : 0) |
+                                    (req.mode == engine::Mode::True ? protocol::kFlagTrueGeometry : 0));
+    job.session = std::move(best);
+    push_job(std::move(job));
+  }
+  views.clear();
+  fbs.clear();
+  eng.reset();  // GL objects go before the context
+}
+
+void RenderLoop::push_job(Job job) {
+  {
+    std::lock_guard lock(job_mu_);
+    jobs_.push_back(std::move(job));
+  }
+  job_cv_.notify_one();
+}
+
+// ---- encoder threads ----
+void RenderLoop::encode_main() {
+  codec::JpegEncoder enc;
+  std::vector<std::uint8_t> jpg;
+  for (;;) {
+    Job job;
+    {
+      std::unique_lock lock(job_mu_);
+      job_cv_.wait(lock, [&] { return stop_ || !jobs_.empty(); });
+      if (stop_) return;
+      job = std::move(jobs_.front());
+      jobs_.pop_front();
+    }
+    const std::int64_t t0 = now_us();
+    const bool ok = job.image.width > 0 &&
+                    enc.encode(job.image.pixels.data(), job.image.width, job.image.height, job.quality, false, jpg);
+    if (!ok) {
+      {
+        std::lock_guard lock(job.session->mu);
+        job.session->pacer.on_discarded();
+      }
+      hub_.notify_render();  // its flow-control slot is free again
+      continue;
+    }
+    EncodedFrame f;
+    f.encode_ms = ms_between(t0, now_us());
+    f.render_ms = job.render_ms;
+    f.render_no = job.render_no;
+    f.header = job.header;
+    f.header.encode_us = clamp_u32(f.encode_ms * 1000.0);
+    f.bytes.resize(kWirePad + protocol::kFrameHeaderSize + jpg.size());
+    std::memcpy(f.bytes.data() + kWirePad + protocol::kFrameHeaderSize, jpg.data(), jpg.size());
+    deliver(job, std::move(f));
+  }
+}
+
+void RenderLoop::deliver(Job& job, EncodedFrame frame) {
+  Session& s = *job.session;
+  bool post = false;
+  int dropped = 0;
+  {
+    std::lock_guard lock(s.mu);
+    if (s.closed) return;
+    const bool stale = frame.render_no <= s.last_sent_render_no ||
+                       (s.outbox && s.outbox->render_no > frame.render_no);
+    if (stale) {
+      s.pacer.on_discarded();
+      ++dropped;
+    } else {
+      if (s.outbox) {  // newest frame only: the unsent older one goes
+        s.pacer.on_discarded();
+        ++dropped;
+      }
+      s.outbox = std::move(frame);
+      post = true;
+    }
+    s.frames_dropped += std::uint64_t(dropped);
+  }
+  for (int i = 0; i < dropped; ++i) metrics_.frame_dropped();
+  if (post) hub_.post_writable(s.id);
+  else hub_.notify_render();  // a slot freed up
+}
+
+}  // namespace canopy::stream

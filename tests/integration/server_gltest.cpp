@@ -1,0 +1,461 @@
+// canopy-server end to end: HTTP endpoints, the WebSocket session flow, frames, settings, two
+// clients, bad input, admission and access control, shutdown. One small scene, 320x240 frames.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <deque>
+#include <thread>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <optional>
+
+#include "codec/jpeg.hpp"
+#include "protocol/protocol.hpp"
+#include "ws_client.hpp"
+
+namespace {
+
+using namespace canopy;
+using itest::WsClient;
+using itest::WsMessage;
+namespace proto = canopy::protocol;
+using Clock = std::chrono::steady_clock;
+
+std::string temp_dir() {
+  static const std::string dir = [] {
+    auto d = std::filesystem::temp_directory_path() / ("canopy-itest-" + std::to_string(::getpid()));
+    std::filesystem::create_directories(d);
+    return d.string();
+  }();
+  return dir;
+}
+
+std::string write_file(const std::string& name, const std::string& text) {
+  const std::string path = temp_dir() + "/" + name;
+  std::ofstream(path) << text;
+  return path;
+}
+
+std::string tiny_scene() {
+  return write_file("tiny-scene.json", R"({"seed": 3,
+    "terrain": {"size": [40, 40], "relief": 2, "seed": 5, "draw": true},
+    "species": [{"name": "oak", "preset": "broadleaf", "seed": 7, "count": 10, "detail": 0.3},
+                {"name": "fir", "preset": "conifer", "seed": 9, "count": 6, "detail": 0.3}],
+    "impostors": {"cache_mb": 8},
+    "camera": {"spawn": {"pos": [0, 6, 30], "yaw": 0, "pitch": -5, "fov": 60}}})");
+}
+
+// Everything a test reads from one session: the frames (acked as they come) and text messages.
+struct Frame {
+  proto::FrameHeader h;
+  int jpeg_w = 0, jpeg_h = 0;
+};
+
+struct Session {
+  WsClient ws;
+  std::vector<proto::ServerMessage> texts;
+  std::deque<Frame> frames;  // received while waiting for a text message
+  std::optional<int> close_code;
+
+  // Reads until `pred` holds for a frame (returns it) or timeout. Every frame is acked.
+  std::optional<Frame> frame_where(const std::function<bool(const Frame&)>& pred, int timeout_ms = 20000,
+                                   bool use_queue = true) {
+    const auto end = Clock::now() + std::chrono::milliseconds(timeout_ms);
+    codec::JpegDecoder dec;
+    while (use_queue && !frames.empty()) {
+      Frame f = frames.front();
+      frames.pop_front();
+      if (pred(f)) return f;
+    }
+    while (Clock::now() < end) {
+      const int left = int(std::chrono::duration_cast<std::chrono::milliseconds>(end - Clock::now()).count());
+      WsMessage m = ws.recv(std::max(1, left));
+      if (m.kind == WsMessage::close) close_code = m.close_code;
+      if (m.kind == WsMessage::none || m.kind == WsMessage::close) return std::nullopt;
+      if (m.kind == WsMessage::text) {
+        auto r = proto::parse_server_message(m.data);
+        EXPECT_TRUE(r.ok()) << m.data;
+        if (r.ok()) texts.push_back(r.value());
+        continue;
+      }
+      const auto* p = reinterpret_cast<const std::uint8_t*>(m.data.data());
+      auto d = proto::decode_frame_header(p, m.data.size());
+      EXPECT_TRUE(std::holds_alternative<proto::DecodedHeader>(d));
+      if (!std::holds_alternative<proto::DecodedHeader>(d)) continue;
+      const auto& dh = std::get<proto::DecodedHeader>(d);
+      Frame f;
+      f.h = dh.header;
+      EXPECT_TRUE(dec.header({p + dh.payload_offset, dh.payload_size}, f.jpeg_w, f.jpeg_h)) << dec.error();
+      ws.send_text(proto::serialize(proto::ClientMessage{proto::Ack{f.h.frame_id}}));
+      if (pred(f)) return f;
+    }
+    return std::nullopt;
+  }
+  std::optional<Frame> any_frame(int timeout_ms = 20000) {
+    return frame_where([](const Frame&) { return true; }, timeout_ms);
+  }
+  // Reads until a text message of type T (frames acked meanwhile).
+  template <class T>
+  std::optional<T> text_of(int timeout_ms = 10000, const std::function<bool(const T&)>& pred = nullptr) {
+    const auto end = Clock::now() + std::chrono::milliseconds(timeout_ms);
+    std::size_t seen = 0;
+    while (Clock::now() < end) {
+      for (; seen < texts.size(); ++seen)
+        if (auto* t = std::get_if<T>(&texts[seen]); t && (!pred || pred(*t))) {
+          T out = *t;
+          texts.erase(texts.begin() + std::ptrdiff_t(seen));
+          return out;
+        }
+      const int left = int(std::chrono::duration_cast<std::chrono::milliseconds>(end - Clock::now()).count());
+      if (auto f = frame_where([](const Frame&) { return true; }, std::min(left, 200), false)) frames.push_back(*f);
+      if (!ws.open()) {
+        for (; seen < texts.size(); ++seen)
+          if (auto* t = std::get_if<T>(&texts[seen]); t && (!pred || pred(*t))) return *t;
+        return std::nullopt;
+      }
+    }
+    return std::nullopt;
+  }
+  bool send(const proto::ClientMessage& m) { return ws.send_text(proto::serialize(m)); }
+  std::optional<proto::Welcome> hello(int port, int w = 320, int h = 240, const std::string& token = "",
+                                      const std::string& target = "/ws") {
+    if (ws.connect(port, target) != 101) return std::nullopt;
+    proto::Hello hl;
+    hl.width = w;
+    hl.height = h;
+    hl.token = token;
+    hl.client = "server_gltest";
+    send(hl);
+    return text_of<proto::Welcome>(20000);
+  }
+  // Waits until the connection closes; returns the close code.
+  std::optional<int> wait_close(int timeout_ms = 10000) {
+    const auto end = Clock::now() + std::chrono::milliseconds(timeout_ms);
+    while (Clock::now() < end && !close_code && ws.open()) frame_where([](const Frame&) { return false; }, 200);
+    return close_code;
+  }
+};
+
+proto::Camera camera(std::uint32_t seq, double z, double yaw = 0) {
+  proto::Camera c;
+  c.seq = seq;
+  c.pose.pos = {0.0, 6.0, z};
+  c.pose.yaw = yaw;
+  c.pose.pitch = -5;
+  c.pose.fov = 60;
+  return c;
+}
+
+class ServerTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    server_ = new itest::ServerProcess;
+    ASSERT_TRUE(server_->start({"--scene", tiny_scene(), "--max-sessions", "4", "--target-fps", "30"}));
+  }
+  static void TearDownTestSuite() {
+    EXPECT_EQ(server_->stop(SIGTERM), 0);
+    delete server_;
+    server_ = nullptr;
+  }
+  static int port() { return server_->port(); }
+  static itest::ServerProcess* server_;
+};
+itest::ServerProcess* ServerTest::server_ = nullptr;
+
+TEST_F(ServerTest, HealthzAndMetricsRespond) {
+  auto h = itest::http_request(port(), "GET", "/healthz");
+  ASSERT_EQ(h.status, 200) << h.head;
+  EXPECT_TRUE(h.has_header("content-type: application/json"));
+  EXPECT_TRUE(h.has_header("x-content-type-options: nosniff"));
+  auto j = nlohmann::json::parse(h.body);
+  EXPECT_EQ(j["status"], "ok");
+  EXPECT_EQ(j["ready"], true);
+  EXPECT_EQ(j["capacity"], 4);
+  EXPECT_FALSE(j["gl_renderer"].get<std::string>().empty());
+
+  auto m = itest::http_request(port(), "GET", "/metrics");
+  ASSERT_EQ(m.status, 200);
+  EXPECT_TRUE(m.has_header("content-type: text/plain"));
+  for (const char* name : {"canopy_sessions ", "canopy_frames_sent_total ", "canopy_frames_dropped_total ",
+                           "canopy_frame_seconds_bucket", "canopy_render_seconds_count", "canopy_encode_seconds_sum",
+                           "canopy_bytes_sent_total ", "canopy_impostor_cache_bytes ", "canopy_impostor_cache_entries "})
+    EXPECT_NE(m.body.find(name), std::string::npos) << name;
+}
+
+TEST_F(ServerTest, StaticFilesAndRefusals) {
+  auto root = itest::http_request(port(), "GET", "/");
+  EXPECT_EQ(root.status, 200);
+  EXPECT_TRUE(root.has_header("content-type: text/html"));
+  EXPECT_TRUE(root.has_header("content-security-policy: "));
+  EXPECT_TRUE(root.has_header("x-content-type-options: nosniff"));
+  auto mjs = itest::http_request(port(), "GET", "/protocol/canopy-protocol.mjs");
+  EXPECT_EQ(mjs.status, 200);
+  EXPECT_TRUE(mjs.has_header("content-type: text/javascript"));
+  EXPECT_NE(mjs.body.find("export"), std::string::npos);
+  for (const char* bad : {"/../CMakeLists.txt", "/%2e%2e/CMakeLists.txt", "/..%2fCMakeLists.txt",
+                          "/%2e%2e%2f%2e%2e%2fetc%2fpasswd", "/.git/config", "/a/../../CMakeLists.txt"}) {
+    auto r = itest::http_request(port(), "GET", bad);
+    EXPECT_TRUE(r.status == 400 || r.status == 403 || r.status == 404) << bad << " -> " << r.status;
+    EXPECT_EQ(r.body.find("cmake_minimum_required"), std::string::npos) << bad;
+  }
+  EXPECT_EQ(itest::http_request(port(), "GET", "/no-such-file.js").status, 404);
+  EXPECT_EQ(itest::http_request(port(), "POST", "/healthz").status, 405);
+  const auto longurl = itest::http_request(port(), "GET", "/" + std::string(5000, 'a'));
+  EXPECT_NE(longurl.status, 200);
+  EXPECT_EQ(itest::http_request(port(), "GET", "/healthz").status, 200);  // still serving
+}
+
+TEST_F(ServerTest, UpgradeNeedsSubprotocolAndPath) {
+  WsClient a;
+  EXPECT_EQ(a.connect(port(), "/ws", ""), 400);
+  WsClient b;
+  EXPECT_EQ(b.connect(port(), "/elsewhere"), 404);
+  WsClient c;
+  EXPECT_EQ(c.connect(port(), "/ws", "canopy.v2"), 400);
+}
+
+TEST_F(ServerTest, HelloWelcomeFramesEchoSeq) {
+  Session s;
+  auto w = s.hello(port());
+  ASSERT_TRUE(w);
+  EXPECT_EQ(w->version, 1);
+  EXPECT_EQ(w->settings.width, 320);
+  EXPECT_EQ(w->settings.height, 240);
+  EXPECT_EQ(w->instances, 16u);
+  EXPECT_EQ(w->limits.max_frames_in_flight, 2u);
+  auto first = s.any_frame();
+  ASSERT_TRUE(first);
+  EXPECT_EQ(first->h.camera_seq, 0u);  // spawn camera
+  EXPECT_EQ(first->h.frame_id, 1u);
+  EXPECT_EQ(first->jpeg_w, 320);
+  EXPECT_EQ(first->jpeg_h, 240);
+  EXPECT_EQ(first->h.width, 320);
+  EXPECT_GE(first->h.send_us, first->h.recv_us);
+
+  ASSERT_TRUE(s.send(camera(1, 25)));
+  auto f1 = s.frame_where([](const Frame& f) { return f.h.camera_seq == 1; });
+  ASSERT_TRUE(f1);
+  EXPECT_GT(f1->h.frame_id, first->h.frame_id);
+  EXPECT_EQ(f1->jpeg_w, 320);
+  ASSERT_TRUE(s.send(camera(7, 20, 30)));
+  auto f7 = s.frame_where([](const Frame& f) { return f.h.camera_seq == 7; });
+  ASSERT_TRUE(f7);
+  EXPECT_GT(f7->h.recv_us, f1->h.recv_us);
+  // The camera stopped: a refined (still, full-quality) frame for the last camera follows.
+  // (f7 itself may already be it when the moving frame was replaced by the newer still one.)
+  if (!(f7->h.flags & proto::kFlagRefined)) {
+    auto still = s.frame_where([](const Frame& f) { return (f.h.flags & proto::kFlagRefined) && f.h.camera_seq == 7; }, 10000);
+    ASSERT_TRUE(still);
+    EXPECT_GT(still->h.frame_id, f7->h.frame_id);
+  }
+}
+
+TEST_F(ServerTest, SettingsChangeFrameSizeAndPing) {
+  Session s;
+  ASSERT_TRUE(s.hello(port()));
+  ASSERT_TRUE(s.any_frame());
+  proto::Settings st;
+  st.width = 160;
+  st.height = 96;
+  st.quality = 50;
+  ASSERT_TRUE(s.send(st));
+  auto f = s.frame_where([](const Frame& fr) { return fr.h.width == 160; });
+  ASSERT_TRUE(f);
+  EXPECT_EQ(f->h.height, 96);
+  EXPECT_EQ(f->jpeg_w, 160);
+  EXPECT_EQ(f->jpeg_h, 96);
+
+  proto::Ping p;
+  p.id = 42;
+  p.t_ms = 1234.5;
+  ASSERT_TRUE(s.send(p));
+  auto pong = s.text_of<proto::Pong>();
+  ASSERT_TRUE(pong);
+  EXPECT_EQ(pong->id, 42u);
+  EXPECT_DOUBLE_EQ(*pong->t_ms, 1234.5);
+
+  auto stats = s.text_of<proto::Stats>(5000);
+  ASSERT_TRUE(stats);
+  EXPECT_EQ(stats->width, 160);
+  EXPECT_GE(stats->frames_sent, 1u);
+}
+
+TEST_F(ServerTest, TwoClientsAndBadMessages) {
+  Session a, b;
+  ASSERT_TRUE(a.hello(port()));
+  ASSERT_TRUE(b.hello(port(), 128, 128));
+  ASSERT_TRUE(a.any_frame());
+  ASSERT_TRUE(b.any_frame());
+
+  struct Case {
+    std::string raw;
+    proto::ErrorCode code;
+    std::string field;
+  };
+  const std::vector<Case> cases = {
+      {"{", proto::ErrorCode::bad_json, ""},
+      {R"({"type":"dance"})", proto::ErrorCode::unknown_type, ""},
+      {R"({"type":"camera","seq":1,"pos":[0,1,2],"yaw":0,"pitch":100,"fov":60})", proto::ErrorCode::out_of_range, "pitch"},
+      {R"({"type":"camera","seq":1,"pos":[0,1e309,2],"yaw":0,"pitch":0,"fov":60})", proto::ErrorCode::not_finite, ""},
+      {R"({"type":"settings","width":100000})", proto::ErrorCode::out_of_range, "width"},
+      {R"({"type":"settings","width":4000})", proto::ErrorCode::out_of_range, "width"},  // over this server's limit
+      {R"({"type":"hello","version":1,"width":320,"height":240})", proto::ErrorCode::duplicate_hello, ""},
+  };
+  for (const Case& c : cases) {
+    ASSERT_TRUE(b.ws.send_text(c.raw));
+    auto e = b.text_of<proto::ServerError>();
+    ASSERT_TRUE(e) << c.raw;
+    EXPECT_EQ(e->code, c.code) << c.raw;
+    if (!c.field.empty()) {
+      EXPECT_EQ(e->field, c.field) << c.raw;
+    }
+    EXPECT_FALSE(e->fatal);
+  }
+  // A keeps getting frames for its own camera while B misbehaves.
+  ASSERT_TRUE(a.send(camera(3, 22)));
+  ASSERT_TRUE(a.frame_where([](const Frame& f) { return f.h.camera_seq == 3 && f.jpeg_w == 320; }));
+  // B is still served too.
+  ASSERT_TRUE(b.send(camera(5, 18)));
+  ASSERT_TRUE(b.frame_where([](const Frame& f) { return f.h.camera_seq == 5 && f.jpeg_w == 128; }));
+  // A binary message is fatal: error, then close 1003.
+  ASSERT_TRUE(b.ws.send_binary("\x01\x02"));
+  auto e = b.text_of<proto::ServerError>();
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->code, proto::ErrorCode::binary_not_allowed);
+  EXPECT_TRUE(e->fatal);
+  EXPECT_EQ(b.wait_close(), 1003);
+  ASSERT_TRUE(a.send(camera(4, 21)));
+  ASSERT_TRUE(a.frame_where([](const Frame& f) { return f.h.camera_seq == 4; }));
+}
+
+TEST_F(ServerTest, MessagesBeforeHelloAndErrorBudget) {
+  Session s;
+  ASSERT_EQ(s.ws.connect(port()), 101);
+  ASSERT_TRUE(s.send(camera(1, 20)));
+  auto e = s.text_of<proto::ServerError>();
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->code, proto::ErrorCode::hello_required);
+  // Flood of bad messages: the budget (10 per 10 s) closes the session with 1008.
+  for (int i = 0; i < 15; ++i) s.ws.send_text("nope");
+  EXPECT_EQ(s.wait_close(), 1008);
+  auto bye = s.text_of<proto::Bye>(1000);
+  ASSERT_TRUE(bye);
+  EXPECT_EQ(bye->reason, "error_limit");
+  EXPECT_EQ(itest::http_request(port(), "GET", "/healthz").status, 200);
+}
+
+TEST_F(ServerTest, OversizedMessageClosesWith1009) {
+  Session s;
+  ASSERT_TRUE(s.hello(port()));
+  ASSERT_TRUE(s.ws.send_text(std::string(70000, ' ')));
+  auto e = s.text_of<proto::ServerError>();
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->code, proto::ErrorCode::too_large);
+  EXPECT_EQ(s.wait_close(), 1009);
+}
+
+TEST_F(ServerTest, SlowClientDoesNotStallOthers) {
+  Session slow, fast;
+  ASSERT_TRUE(slow.hello(port()));
+  ASSERT_TRUE(fast.hello(port()));
+  // `slow` never reads nor acks again; `fast` keeps moving its camera and must keep getting frames.
+  int got = 0;
+  for (std::uint32_t seq = 1; seq <= 6; ++seq) {
+    ASSERT_TRUE(fast.send(camera(seq, 30 - double(seq))));
+    if (fast.frame_where([&](const Frame& f) { return f.h.camera_seq == seq; })) ++got;
+  }
+  EXPECT_EQ(got, 6);
+  auto m = itest::http_request(port(), "GET", "/metrics");
+  EXPECT_EQ(m.status, 200);
+}
+
+// ---- separate servers for admission and access control ----
+TEST(ServerAdmission, FullServerClosesWith1013AndHealthzNotReady) {
+  itest::ServerProcess srv;
+  ASSERT_TRUE(srv.start({"--scene", tiny_scene(), "--max-sessions", "1"}));
+  Session a;
+  ASSERT_TRUE(a.hello(srv.port()));
+  auto h = itest::http_request(srv.port(), "GET", "/healthz");
+  EXPECT_EQ(h.status, 503);
+  EXPECT_EQ(nlohmann::json::parse(h.body)["ready"], false);
+  Session b;
+  ASSERT_EQ(b.ws.connect(srv.port()), 101);
+  auto e = b.text_of<proto::ServerError>();
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->code, proto::ErrorCode::server_full);
+  EXPECT_EQ(b.wait_close(), 1013);
+  ASSERT_TRUE(a.send(camera(2, 20)));
+  EXPECT_TRUE(a.frame_where([](const Frame& f) { return f.h.camera_seq == 2; }));  // unaffected
+}
+
+TEST(ServerAdmission, SigtermSendsByeAndExitsZero) {
+  itest::ServerProcess srv;
+  ASSERT_TRUE(srv.start({"--scene", tiny_scene()}));
+  Session a;
+  ASSERT_TRUE(a.hello(srv.port()));
+  ASSERT_TRUE(a.any_frame());
+  int rc = -2;
+  std::thread t([&] { rc = srv.stop(SIGTERM); });
+  auto bye = a.text_of<proto::Bye>(8000);
+  const auto code = a.wait_close(8000);
+  t.join();
+  ASSERT_TRUE(bye);
+  EXPECT_EQ(bye->code, 1001);
+  EXPECT_EQ(bye->reason, "shutdown");
+  EXPECT_EQ(code, 1001);
+  EXPECT_EQ(rc, 0);
+}
+
+TEST(ServerAccess, TokenAndOrigin) {
+  const std::string token_file = write_file("token.txt", "s3cret-token\n");
+  itest::ServerProcess srv;
+  ASSERT_TRUE(srv.start({"--scene", tiny_scene(), "--token-file", token_file, "--allowed-origins",
+                         "http://good.example,http://127.0.0.1"}));
+  WsClient evil;
+  EXPECT_EQ(evil.connect(srv.port(), "/ws", "canopy.v1", "http://evil.example"), 403);
+  WsClient wrong;
+  EXPECT_EQ(wrong.connect(srv.port(), "/ws?token=nope", "canopy.v1", "http://good.example"), 401);
+  {
+    Session s;  // no token anywhere: unauthorized at hello, close 1008
+    ASSERT_EQ(s.ws.connect(srv.port(), "/ws", "canopy.v1", "http://good.example"), 101);
+    s.send(proto::Hello{1, 320, 240, "", "t"});
+    auto e = s.text_of<proto::ServerError>();
+    ASSERT_TRUE(e);
+    EXPECT_EQ(e->code, proto::ErrorCode::unauthorized);
+    EXPECT_EQ(s.wait_close(), 1008);
+  }
+  {
+    Session s;  // token in hello
+    ASSERT_EQ(s.ws.connect(srv.port(), "/ws", "canopy.v1", "http://good.example"), 101);
+    s.send(proto::Hello{1, 320, 240, "s3cret-token", "t"});
+    ASSERT_TRUE(s.text_of<proto::Welcome>(20000));
+    EXPECT_TRUE(s.any_frame());
+  }
+  {
+    Session s;  // token in the URL
+    ASSERT_EQ(s.ws.connect(srv.port(), "/ws?token=s3cret-token", "canopy.v1", "http://127.0.0.1"), 101);
+    s.send(proto::Hello{1, 320, 240, "", "t"});
+    ASSERT_TRUE(s.text_of<proto::Welcome>(20000));
+  }
+}
+
+TEST(ServerCli, BadFlagsExitTwoWithOneLine) {
+  std::string err;
+  EXPECT_EQ(itest::run_server_to_exit({"--bogus"}, &err), 2);
+  EXPECT_NE(err.find("canopy-server:"), std::string::npos);
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+  EXPECT_EQ(itest::run_server_to_exit({"--port", "70000"}, &err), 2);
+  EXPECT_EQ(itest::run_server_to_exit({"--quality", "80", "--max-quality", "50"}, &err), 2);
+  const std::string bad_cfg = write_file("bad-config.json", R"({"port": 1, "colour": "red"})");
+  EXPECT_EQ(itest::run_server_to_exit({"--config", bad_cfg}, &err), 2);
+  EXPECT_NE(err.find("colour"), std::string::npos);
+  EXPECT_EQ(itest::run_server_to_exit({"--help"}, &err), 0);
+}
+
+}  // namespace

@@ -1,0 +1,131 @@
+// stream_measure: one scripted viewer against a running canopy-server; prints a JSON summary
+// (frames/s received, render+readback / encode per frame from the frame headers, server-side
+// latency camera received -> frame sent). Used for the issue 5 measurements, not a test.
+//   stream_measure PORT [--width 800 --height 600 --fps 30 --seconds 10 --mode impostor --quality 80]
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "protocol/protocol.hpp"
+#include "ws_client.hpp"
+
+namespace {
+namespace proto = canopy::protocol;
+using Clock = std::chrono::steady_clock;
+
+double pct(std::vector<double> v, double p) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, std::size_t(p * double(v.size() - 1) + 0.5))];
+}
+double mean(const std::vector<double>& v) {
+  double s = 0;
+  for (double x : v) s += x;
+  return v.empty() ? 0 : s / double(v.size());
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) return std::fprintf(stderr, "usage: stream_measure PORT [--width W --height H --fps F --seconds S --mode M --quality Q]\n"), 2;
+  const int port = std::atoi(argv[1]);
+  int w = 800, h = 600, quality = 80;
+  double fps = 30, seconds = 10;
+  std::string mode = "impostor";
+  for (int i = 2; i + 1 < argc; i += 2) {
+    const std::string k = argv[i], v = argv[i + 1];
+    if (k == "--width") w = std::atoi(v.c_str());
+    else if (k == "--height") h = std::atoi(v.c_str());
+    else if (k == "--fps") fps = std::atof(v.c_str());
+    else if (k == "--seconds") seconds = std::atof(v.c_str());
+    else if (k == "--mode") mode = v;
+    else if (k == "--quality") quality = std::atoi(v.c_str());
+  }
+  canopy::itest::WsClient ws;
+  if (ws.connect(port) != 101) return std::fprintf(stderr, "stream_measure: upgrade failed\n"), 1;
+  ws.send_text(proto::serialize(proto::ClientMessage{proto::Hello{1, w, h, "", "stream_measure"}}));
+  proto::Welcome welcome;
+  for (;;) {
+    auto m = ws.recv(60000);
+    if (m.kind == canopy::itest::WsMessage::none) return std::fprintf(stderr, "stream_measure: no welcome\n"), 1;
+    if (m.kind != canopy::itest::WsMessage::text) continue;
+    auto r = proto::parse_server_message(m.data);
+    if (r.ok() && std::holds_alternative<proto::Welcome>(r.value())) {
+      welcome = std::get<proto::Welcome>(r.value());
+      break;
+    }
+  }
+  proto::Settings st;
+  st.target_fps = fps;
+  st.quality = quality;
+  st.mode = mode == "true" ? proto::Mode::true_geometry : proto::Mode::impostor;
+  ws.send_text(proto::serialize(proto::ClientMessage{st}));
+
+  std::vector<double> render_ms, encode_ms, latency_ms, bytes;
+  std::vector<nlohmann::json> stats;
+  std::uint32_t seq = 0;
+  const auto start = Clock::now();
+  auto next_cam = start;
+  const auto warmup = start + std::chrono::seconds(2);
+  std::size_t frames = 0, refined = 0;
+  Clock::time_point measure_start{};
+  const proto::CameraPose spawn = welcome.spawn;
+  while (Clock::now() - start < std::chrono::duration<double>(seconds + 2)) {
+    const auto now = Clock::now();
+    if (now >= next_cam) {  // a camera orbiting slowly around the spawn point, 60 messages/s
+      const double t = std::chrono::duration<double>(now - start).count();
+      proto::Camera c;
+      c.seq = ++seq;
+      c.pose = spawn;
+      c.pose.pos[0] += 10.0 * std::sin(0.3 * t);
+      c.pose.pos[2] -= 3.0 * t;
+      c.pose.yaw = proto::normalize_yaw(spawn.yaw + 20.0 * std::sin(0.5 * t));
+      ws.send_text(proto::serialize(proto::ClientMessage{c}));
+      next_cam += std::chrono::microseconds(16667);
+    }
+    const int wait = int(std::max<long long>(0, std::chrono::duration_cast<std::chrono::milliseconds>(next_cam - Clock::now()).count()));
+    auto m = ws.recv(std::max(1, wait));
+    if (m.kind == canopy::itest::WsMessage::close) return std::fprintf(stderr, "stream_measure: closed %d\n", m.close_code), 1;
+    if (m.kind == canopy::itest::WsMessage::text) {
+      auto r = proto::parse_server_message(m.data);
+      if (Clock::now() > warmup && r.ok() && std::holds_alternative<proto::Stats>(r.value())) stats.push_back(nlohmann::json::parse(m.data));
+      continue;
+    }
+    if (m.kind != canopy::itest::WsMessage::binary) continue;
+    auto d = proto::decode_frame_header(reinterpret_cast<const std::uint8_t*>(m.data.data()), m.data.size());
+    if (!std::holds_alternative<proto::DecodedHeader>(d)) continue;
+    const auto& fh = std::get<proto::DecodedHeader>(d).header;
+    ws.send_text(proto::serialize(proto::ClientMessage{proto::Ack{fh.frame_id}}));
+    if (Clock::now() < warmup) continue;
+    if (frames == 0) measure_start = Clock::now();
+    ++frames;
+    refined += (fh.flags & proto::kFlagRefined) ? 1 : 0;
+    render_ms.push_back(fh.render_us / 1000.0);
+    encode_ms.push_back(fh.encode_us / 1000.0);
+    latency_ms.push_back(double(fh.send_us - fh.recv_us) / 1000.0);
+    bytes.push_back(double(m.data.size()));
+  }
+  const double secs = std::chrono::duration<double>(Clock::now() - measure_start).count();
+  nlohmann::json j;
+  j["width"] = w;
+  j["height"] = h;
+  j["target_fps"] = fps;
+  j["mode"] = mode;
+  j["quality_moving_and_still"] = quality;
+  j["frames"] = frames;
+  j["refined_frames"] = refined;
+  j["fps_received"] = secs > 0 ? double(frames) / secs : 0.0;
+  j["render_readback_ms"] = {{"mean", mean(render_ms)}, {"p50", pct(render_ms, 0.5)}, {"p95", pct(render_ms, 0.95)}};
+  j["encode_ms"] = {{"mean", mean(encode_ms)}, {"p50", pct(encode_ms, 0.5)}, {"p95", pct(encode_ms, 0.95)}};
+  j["latency_ms"] = {{"mean", mean(latency_ms)}, {"p50", pct(latency_ms, 0.5)}, {"p95", pct(latency_ms, 0.95)}};
+  j["frame_kib_mean"] = mean(bytes) / 1024.0;
+  j["camera_messages"] = seq;
+  if (!stats.empty()) j["last_stats"] = stats.back();
+  std::printf("%s\n", j.dump(2).c_str());
+  return 0;
+}

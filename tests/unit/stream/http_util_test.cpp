@@ -1,0 +1,110 @@
+// Static-file resolution (path traversal refused), content types, Prometheus text.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "stream/http_util.hpp"
+
+namespace {
+
+using namespace canopy::stream;
+namespace fs = std::filesystem;
+
+class StaticRoot : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    base_ = fs::temp_directory_path() / ("canopy-static-" + std::to_string(::getpid()));
+    root_ = base_ / "web";
+    fs::create_directories(root_ / "js");
+    fs::create_directories(root_ / ".hidden");
+    std::ofstream(root_ / "index.html") << "<!doctype html>";
+    std::ofstream(root_ / "js" / "app.mjs") << "export {};";
+    std::ofstream(root_ / "a b.css") << "body{}";
+    std::ofstream(base_ / "secret.txt") << "secret";
+    fs::create_symlink(base_ / "secret.txt", root_ / "link.txt");
+  }
+  void TearDown() override { fs::remove_all(base_); }
+  fs::path base_, root_;
+};
+
+TEST_F(StaticRoot, ServesFilesWithContentTypes) {
+  auto f = resolve_static(root_.string(), "/");
+  ASSERT_EQ(f.status, StaticStatus::ok);
+  EXPECT_EQ(fs::path(f.path).filename(), "index.html");
+  EXPECT_EQ(f.mime, "text/html; charset=utf-8");
+  f = resolve_static(root_.string(), "/js/app.mjs");
+  ASSERT_EQ(f.status, StaticStatus::ok);
+  EXPECT_EQ(f.mime, "text/javascript; charset=utf-8");
+  f = resolve_static(root_.string(), "/a%20b.css");
+  ASSERT_EQ(f.status, StaticStatus::ok);
+  EXPECT_EQ(f.mime, "text/css; charset=utf-8");
+  EXPECT_EQ(resolve_static(root_.string(), "/js/nope.js").status, StaticStatus::not_found);
+  EXPECT_EQ(resolve_static(root_.string(), "/js").status, StaticStatus::not_found);  // a directory
+}
+
+TEST_F(StaticRoot, RefusesTraversalHiddenAndOddPaths) {
+  for (const char* bad : {"/../secret.txt", "/js/../../secret.txt", "/%2e%2e/secret.txt", "/%2E%2E%2Fsecret.txt",
+                          "/..%2fsecret.txt", "/.hidden/x", "/js/..", "/a\\b", "//etc/passwd"})
+    EXPECT_EQ(resolve_static(root_.string(), bad).status, StaticStatus::forbidden) << bad;
+  for (const char* bad : {"", "js/app.mjs", "/%", "/%zz", "/%00", "/a%2"})
+    EXPECT_EQ(resolve_static(root_.string(), bad).status, StaticStatus::bad_request) << bad;
+  EXPECT_EQ(resolve_static(root_.string(), "/" + std::string(2000, 'a')).status, StaticStatus::bad_request);
+  // A symlink pointing outside the root is refused too.
+  EXPECT_EQ(resolve_static(root_.string(), "/link.txt").status, StaticStatus::forbidden);
+}
+
+TEST(MimeType, KnownAndUnknown) {
+  EXPECT_EQ(mime_type("x.json"), "application/json");
+  EXPECT_EQ(mime_type("x.png"), "image/png");
+  EXPECT_EQ(mime_type("x.svg"), "image/svg+xml");
+  EXPECT_EQ(mime_type("x.wasm"), "application/wasm");
+  EXPECT_EQ(mime_type("noext"), "application/octet-stream");
+}
+
+TEST(PercentDecode, Decodes) {
+  std::string out;
+  ASSERT_TRUE(percent_decode("/a%20b%2Fc", out));
+  EXPECT_EQ(out, "/a b/c");
+  EXPECT_FALSE(percent_decode("%0", out));
+  EXPECT_FALSE(percent_decode("%00", out));
+}
+
+TEST(Histogram, CumulativeBucketsSumAndCount) {
+  Histogram h({0.01, 0.1});
+  h.observe(0.005);
+  h.observe(0.05);
+  h.observe(0.05);
+  h.observe(5.0);
+  std::string out;
+  h.write(out, "x_seconds", "help");
+  EXPECT_NE(out.find("# TYPE x_seconds histogram"), std::string::npos);
+  EXPECT_NE(out.find("x_seconds_bucket{le=\"0.01\"} 1\n"), std::string::npos) << out;
+  EXPECT_NE(out.find("x_seconds_bucket{le=\"0.1\"} 3\n"), std::string::npos) << out;
+  EXPECT_NE(out.find("x_seconds_bucket{le=\"+Inf\"} 4\n"), std::string::npos) << out;
+  EXPECT_NE(out.find("x_seconds_count 4\n"), std::string::npos) << out;
+  EXPECT_NE(out.find("x_seconds_sum 5.105"), std::string::npos) << out;
+}
+
+TEST(ServerMetrics, PrometheusTextCountsFrames) {
+  ServerMetrics m;
+  m.frame_sent(1000, 0.02, 0.015, 0.003, 0.025);
+  m.frame_sent(500, 0.02, 0.015, 0.003, 0.025);
+  m.frame_dropped();
+  m.session_opened();
+  m.session_rejected("server_full");
+  m.cache(4096, 12);
+  const std::string t = m.prometheus(2, 8);
+  EXPECT_NE(t.find("canopy_sessions 2\n"), std::string::npos);
+  EXPECT_NE(t.find("canopy_sessions_capacity 8\n"), std::string::npos);
+  EXPECT_NE(t.find("canopy_frames_sent_total 2\n"), std::string::npos);
+  EXPECT_NE(t.find("canopy_frames_dropped_total 1\n"), std::string::npos);
+  EXPECT_NE(t.find("canopy_bytes_sent_total 1500\n"), std::string::npos);
+  EXPECT_NE(t.find("canopy_sessions_rejected_full_total 1\n"), std::string::npos);
+  EXPECT_NE(t.find("canopy_impostor_cache_bytes 4096\n"), std::string::npos);
+  EXPECT_NE(t.find("canopy_impostor_cache_entries 12\n"), std::string::npos);
+  EXPECT_NE(t.find("canopy_encode_seconds_count 2\n"), std::string::npos);
+}
+
+}  // namespace

@@ -1,0 +1,206 @@
+// Pacer, RateWindow, ErrorBudget and Hub driven by a fake clock (microseconds as arguments).
+#include <gtest/gtest.h>
+
+#include <thread>
+
+#include "stream/pacing.hpp"
+#include "stream/session.hpp"
+
+namespace {
+
+using namespace canopy::stream;
+
+constexpr std::int64_t kMs = 1000;
+
+// Plays the render thread: starts a frame whenever one is due; the "socket" sends it at once.
+struct Sim {
+  Pacer p;
+  std::uint32_t next_id = 1;
+  std::vector<std::pair<std::int64_t, FrameKind>> started;
+  explicit Sim(PacerConfig c) : p(c) {}
+  // Returns the kind started (none if nothing was due).
+  FrameKind step(std::int64_t now, bool send = true, bool ack = true) {
+    const Decision d = p.decide(now);
+    if (d.kind == FrameKind::none || d.due_us > now) return FrameKind::none;
+    p.on_render_start(d.kind, now);
+    started.emplace_back(now, d.kind);
+    if (send) {
+      const std::uint32_t id = next_id++;
+      p.on_sent(id, now);
+      if (ack) {
+        EXPECT_TRUE(p.on_ack(id));
+      }
+    }
+    return d.kind;
+  }
+};
+
+TEST(Pacer, SpawnFrameIsRefinedThenIdle) {
+  Sim s({.target_fps = 30});
+  EXPECT_EQ(s.step(0), FrameKind::refined);  // nothing moved yet: the spawn view is a still view
+  for (std::int64_t t = 1; t < 2000; ++t) EXPECT_EQ(s.step(t * kMs), FrameKind::none);
+  EXPECT_EQ(s.p.decide(2000 * kMs).due_us, -1);  // nothing to do until an event
+}
+
+TEST(Pacer, MovingCameraPacedAtTargetFps) {
+  Sim s({.target_fps = 25});
+  s.step(0);
+  int moving = 0;
+  // Camera messages every 5 ms for one second; frames must come at most every 40 ms.
+  for (std::int64_t t = 1 * kMs; t <= 1000 * kMs; t += kMs) {
+    if (t % (5 * kMs) == 0) s.p.on_camera(t);
+    if (s.step(t) == FrameKind::moving) ++moving;
+  }
+  EXPECT_GE(moving, 24);
+  EXPECT_LE(moving, 26);
+  for (std::size_t i = 2; i < s.started.size(); ++i)
+    EXPECT_GE(s.started[i].first - s.started[i - 1].first, 40 * kMs);
+}
+
+TEST(Pacer, RefinedFrameAboutStillUsAfterTheCameraStops) {
+  Sim s({.target_fps = 30, .still_us = 100 * kMs});
+  s.step(0);
+  s.p.on_camera(1000 * kMs);
+  EXPECT_EQ(s.step(1000 * kMs), FrameKind::moving);
+  std::int64_t refined_at = -1;
+  for (std::int64_t t = 1001 * kMs; t < 1500 * kMs; t += kMs)
+    if (s.step(t) == FrameKind::refined) refined_at = t;
+  EXPECT_EQ(refined_at, 1100 * kMs);
+  // A new camera cancels nothing: it is drawn moving, and refined again later.
+  s.p.on_camera(1600 * kMs);
+  EXPECT_EQ(s.step(1600 * kMs), FrameKind::moving);
+  EXPECT_EQ(s.p.decide(1650 * kMs).kind, FrameKind::refined);
+  EXPECT_EQ(s.p.decide(1650 * kMs).due_us, 1700 * kMs);
+}
+
+TEST(Pacer, SettingsChangeWhileStillRedrawsRefined) {
+  Sim s({});
+  s.step(0);
+  s.p.on_change();
+  EXPECT_EQ(s.step(500 * kMs), FrameKind::refined);
+  EXPECT_EQ(s.step(900 * kMs), FrameKind::none);
+}
+
+TEST(Pacer, AtMostTwoFramesInFlightWithoutAcks) {
+  Sim s({.target_fps = 60, .max_in_flight = 2, .ack_timeout_us = 1000 * kMs});
+  int started = 0;
+  for (std::int64_t t = 0; t < 900 * kMs; t += kMs) {
+    s.p.on_camera(t);
+    if (s.step(t, /*send=*/true, /*ack=*/false) != FrameKind::none) ++started;
+  }
+  EXPECT_EQ(started, 2);
+  EXPECT_EQ(s.p.unacked(), 2u);
+  // After the ack timeout the oldest frame stops blocking: a client that never acks gets fewer
+  // frames, not none.
+  EXPECT_EQ(s.p.decide(900 * kMs).due_us, 1000 * kMs);
+  s.p.on_camera(1000 * kMs);
+  EXPECT_NE(s.step(1000 * kMs, true, false), FrameKind::none);
+}
+
+TEST(Pacer, PipelineFramesCountAndAckIsCumulative) {
+  Pacer p({.target_fps = 1000, .max_in_flight = 2});
+  p.on_camera(0);
+  p.on_render_start(FrameKind::moving, 0);
+  p.on_camera(1 * kMs);
+  p.on_render_start(FrameKind::moving, 1 * kMs);
+  EXPECT_EQ(p.queued(), 2u);
+  p.on_camera(2 * kMs);
+  EXPECT_EQ(p.decide(2 * kMs).kind, FrameKind::none);  // two in the pipeline: wait
+  p.on_discarded();                                    // newest-only replaced one of them
+  EXPECT_EQ(p.decide(3 * kMs).kind, FrameKind::moving);
+  p.on_sent(1, 3 * kMs);
+  p.on_render_start(FrameKind::moving, 3 * kMs);
+  p.on_sent(2, 4 * kMs);
+  EXPECT_EQ(p.unacked(), 2u);
+  EXPECT_FALSE(p.on_ack(99));  // unknown ids are ignored
+  EXPECT_TRUE(p.on_ack(2));    // acks frame 1 too
+  EXPECT_EQ(p.unacked(), 0u);
+  EXPECT_FALSE(p.on_ack(1));
+}
+
+TEST(Pacer, UnackedListStaysBoundedWhateverTheCallerDoes) {
+  Pacer p({.max_in_flight = 2});
+  for (std::uint32_t i = 1; i <= 1000; ++i) p.on_sent(i, std::int64_t(i));
+  EXPECT_EQ(p.unacked(), 2u);
+  EXPECT_EQ(p.queued(), 0u);  // never underflows
+}
+
+TEST(Pacer, TargetFpsChangeChangesPeriodAndBadValuesFallBack) {
+  Pacer p({.target_fps = 10});
+  EXPECT_EQ(p.period_us(), 100'000);
+  p.set_target_fps(50);
+  EXPECT_EQ(p.period_us(), 20'000);
+  p.set_target_fps(std::numeric_limits<double>::quiet_NaN());
+  EXPECT_EQ(p.period_us(), 33'333);
+  p.set_target_fps(-5);
+  EXPECT_DOUBLE_EQ(p.target_fps(), 30.0);
+}
+
+TEST(RateWindow, LimitsPerSecondAndReportsOncePerWindow) {
+  RateWindow r(3);
+  EXPECT_TRUE(r.allow(0));
+  EXPECT_TRUE(r.allow(1));
+  EXPECT_TRUE(r.allow(2));
+  EXPECT_FALSE(r.report_due(3));
+  EXPECT_FALSE(r.allow(3));
+  EXPECT_FALSE(r.allow(4));
+  EXPECT_TRUE(r.report_due(5));
+  EXPECT_FALSE(r.report_due(6));
+  EXPECT_TRUE(r.allow(1'000'000));  // next window
+  EXPECT_FALSE(r.report_due(1'000'001));
+}
+
+TEST(ErrorBudget, ElevenErrorsInTenSecondsExhaustTheBudget) {
+  ErrorBudget b;
+  for (int i = 0; i < 10; ++i) EXPECT_FALSE(b.add(std::int64_t(i) * 100 * kMs));
+  EXPECT_TRUE(b.add(1000 * kMs));
+  ErrorBudget slow;
+  for (int i = 0; i < 50; ++i) EXPECT_FALSE(slow.add(std::int64_t(i) * 1100 * kMs));  // 1 per 1.1 s: fine
+}
+
+TEST(ErrorBudget, RepliesLimitedToTenPerSecond) {
+  ErrorBudget b;
+  int replies = 0;
+  for (int i = 0; i < 100; ++i) replies += b.may_reply(std::int64_t(i) * kMs) ? 1 : 0;
+  EXPECT_EQ(replies, 10);
+  EXPECT_TRUE(b.may_reply(1'000'000 + 1));
+}
+
+TEST(Hub, WritableIdsAreDedupedAndWakeIsCalled) {
+  Hub hub;
+  int wakes = 0;
+  hub.set_wake([&] { ++wakes; });
+  hub.post_writable(3);
+  hub.post_writable(3);
+  hub.post_writable(4);
+  EXPECT_EQ(wakes, 3);
+  EXPECT_EQ(hub.take_writable(), (std::vector<std::uint64_t>{3, 4}));
+  EXPECT_TRUE(hub.take_writable().empty());
+}
+
+TEST(Hub, RemoveMarksClosedAndDropsTheOutbox) {
+  Hub hub;
+  auto s = std::make_shared<Session>(7, PacerConfig{});
+  s->outbox = EncodedFrame{};
+  hub.add(s);
+  EXPECT_EQ(hub.size(), 1u);
+  hub.remove(7);
+  EXPECT_EQ(hub.size(), 0u);
+  EXPECT_TRUE(s->closed);
+  EXPECT_FALSE(s->outbox.has_value());
+}
+
+TEST(Hub, NotifyWakesTheRenderWait) {
+  Hub hub;
+  std::thread t([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    hub.notify_render();
+  });
+  const std::int64_t t0 = now_us();
+  hub.wait_render(t0 + 5'000'000);
+  const std::int64_t waited = now_us() - t0;
+  t.join();
+  EXPECT_LT(waited, 2'000'000);
+}
+
+}  // namespace
