@@ -44,8 +44,14 @@ void main() {
   // Screen-door transparency: keep the fragment with probability alpha (texel coverage times
   // the cross-fade weight). Averaged over pixels this preserves coverage like blending does,
   // but needs no sorting and writes depth.
+  // Magnified or 1:1 (level 0), texels are covered or not and bilinear edges are best cut at
+  // one half, like the rasterised geometry they replace; minified texels average partial
+  // coverage, which the dither reproduces on average.
   float ign = fract(52.9829189 * fract(dot(gl_FragCoord.xy, vec2(0.06711056, 0.00583715))));
-  if (c.a * v_alpha <= ign) discard;
+  float lod = clamp(textureQueryLod(u_tex, v_uv).y, 0.0, 1.0);
+  float threshold = mix(0.5, ign, lod);
+  if (v_alpha < 0.999) threshold = ign;  // cross-fades are dithered throughout
+  if (c.a * v_alpha <= threshold) discard;
   o_colour = vec4(c.rgb / max(c.a, 1e-4) * v_tint, 1.0);
 })";
 

@@ -156,8 +156,8 @@ TEST_F(RenderGL, BakedImpostorMatchesTrueGeometryFromTheBakingViewpoint) {
     const double psnr = image::compare(imp, truth).psnr_db;
     EXPECT_GT(union_px, size_t(W * H) / 20) << "the tree covers a good part of the frame";
     // Resampling the 256^2 texture softens one-pixel leaves and twigs and the screen-door
-    // transparency adds dither, so the images cannot be equal: measured here IoU 0.73 and
-    // 18-19 dB. Tried on purpose: the quad shifted by 2 px gives IoU 0.38-0.39 and 13.5-14.1 dB,
+    // transparency adds dither where texels are minified, so the images cannot be equal:
+    // measured here IoU 0.78-0.81 and 19.3-20.4 dB. Tried on purpose: the quad shifted by 2 px gives IoU 0.38-0.39 and 13.5-14.1 dB,
     // 10 % too large 0.38-0.40 and 13.1-13.7 dB.
     EXPECT_GT(overlap, 0.6) << "object " << object << " hull " << fit_hull;
     EXPECT_GT(psnr, 16.0) << "object " << object << " hull " << fit_hull;
