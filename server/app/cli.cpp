@@ -3,6 +3,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <type_traits>
 
 namespace canopy::app {
 
@@ -48,44 +49,44 @@ std::string Args::str(const std::string& name, const std::string& def) const {
   return it == values_.end() ? def : it->second;
 }
 
-bool Args::number(const std::string& name, double lo, double hi, double& out) {
-  auto it = values_.find(name);
-  if (it == values_.end()) return true;
-  const char* s = it->second.c_str();
+namespace {
+
+// Parses the whole of `text` with `parse` (strtod/strtoll-like) and checks [lo, hi].
+template <class T, class Parse>
+bool parse_in_range(const std::string& name, const std::string& text, T lo, T hi, const char* what,
+                    Parse parse, T& out, std::string& error) {
   char* end = nullptr;
   errno = 0;
-  const double v = std::strtod(s, &end);
-  if (it->second.empty() || *end != '\0' || errno == ERANGE || !std::isfinite(v)) {
-    error_ = "--" + name + ": '" + it->second + "' is not a number";
+  const T v = parse(text.c_str(), &end);
+  bool finite = true;
+  if constexpr (std::is_floating_point_v<T>) finite = std::isfinite(v);
+  if (text.empty() || *end != '\0' || errno == ERANGE || !finite) {
+    error = "--" + name + ": '" + text + "' is not " + what;
     return false;
   }
   if (v < lo || v > hi) {
-    error_ = "--" + name + ": " + it->second + " is outside [" + std::to_string(lo) + ", " +
-             std::to_string(hi) + "]";
+    error = "--" + name + ": " + text + " is outside [" + std::to_string(lo) + ", " +
+            std::to_string(hi) + "]";
     return false;
   }
   out = v;
   return true;
 }
 
+}  // namespace
+
+bool Args::number(const std::string& name, double lo, double hi, double& out) {
+  auto it = values_.find(name);
+  if (it == values_.end()) return true;
+  return parse_in_range(name, it->second, lo, hi, "a number",
+                        [](const char* s, char** e) { return std::strtod(s, e); }, out, error_);
+}
+
 bool Args::integer(const std::string& name, long long lo, long long hi, long long& out) {
   auto it = values_.find(name);
   if (it == values_.end()) return true;
-  const char* s = it->second.c_str();
-  char* end = nullptr;
-  errno = 0;
-  const long long v = std::strtoll(s, &end, 10);
-  if (it->second.empty() || *end != '\0' || errno == ERANGE) {
-    error_ = "--" + name + ": '" + it->second + "' is not an integer";
-    return false;
-  }
-  if (v < lo || v > hi) {
-    error_ = "--" + name + ": " + it->second + " is outside [" + std::to_string(lo) + ", " +
-             std::to_string(hi) + "]";
-    return false;
-  }
-  out = v;
-  return true;
+  return parse_in_range(name, it->second, lo, hi, "an integer",
+                        [](const char* s, char** e) { return std::strtoll(s, e, 10); }, out, error_);
 }
 
 }  // namespace canopy::app

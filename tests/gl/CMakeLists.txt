@@ -1,2 +1,5 @@
 canopy_test(context_gltest SOURCES context_gltest.cpp LIBS canopy_gl)
 canopy_test(render_gltest SOURCES render_gltest.cpp LIBS canopy_engine canopy_image TIMEOUT 300)
+canopy_test(bench_gltest SOURCES bench_gltest.cpp LIBS nlohmann_json::nlohmann_json TIMEOUT 300)
+target_compile_definitions(bench_gltest PRIVATE CANOPY_BENCH_EXE="$<TARGET_FILE:canopy-bench>")
+add_dependencies(bench_gltest canopy-bench)

@@ -1,0 +1,107 @@
+// canopy-bench as a process: usage errors, and a short real run whose report has every field
+// of the DESIGN.md contract with plausible values.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include <unistd.h>
+
+namespace {
+
+struct Exec {
+  int code = -1;
+  std::string output;  // stdout + stderr
+};
+
+Exec run(const std::string& args) {
+  Exec r;
+  const std::string cmd = std::string(CANOPY_BENCH_EXE) + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return r;
+  std::array<char, 4096> buf{};
+  size_t n = 0;
+  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.output.append(buf.data(), n);
+  const int status = pclose(p);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+TEST(BenchCli, UsageErrorsExitTwoWithOneLine) {
+  for (const char* args : {"", "--scene s.json", "--scene s.json --report r.json --mode fast",
+                           "--scene s.json --report r.json --width 12x",
+                           "--scene s.json --report r.json --planner best",
+                           "--scene s.json --report r.json --bogus 1",
+                           "--scene s.json --report r.json --duration"}) {
+    const Exec r = run(args);
+    EXPECT_EQ(r.code, 2) << args << ": " << r.output;
+    EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << args << ": " << r.output;
+    EXPECT_EQ(r.output.rfind("canopy-bench: ", 0), 0u) << r.output;
+  }
+  const Exec missing = run("--scene /nonexistent.json --report /tmp/x.json");
+  EXPECT_EQ(missing.code, 3) << missing.output;
+  const Exec help = run("--help");
+  EXPECT_EQ(help.code, 0);
+  EXPECT_NE(help.output.find("--reference-every"), std::string::npos);
+}
+
+TEST(BenchCli, ShortImpostorRunWritesTheWholeReport) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("canopy-bench-test-" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  {
+    std::ofstream(dir / "scene.json") << R"({"seed": 5, "terrain": {"size": [40, 40], "relief": 4},
+      "species": [{"name": "t", "preset": "thesis-4k", "seed": 2, "count": 12}],
+      "impostors": {"cache_mb": 8, "max_texels": 128}})";
+  }
+  const fs::path report = dir / "report.json";
+  const Exec r = run("--scene " + (dir / "scene.json").string() + " --mode impostor --fixed-dt 0.1 "
+                    "--duration 2 --width 96 --height 64 --reference-every 5 --quiet --report " +
+                    report.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  std::ifstream f(report);
+  const nlohmann::json j = nlohmann::json::parse(f);
+  for (const char* key : {"mode", "scene", "instances", "triangles_per_model", "width", "height",
+                          "target_fps", "duration_s", "frames", "fps", "frame_ms",
+                          "impostors_displayed", "failures", "failure_rate", "pops",
+                          "mean_scene_quality", "impostor_renders", "cache", "reference"})
+    EXPECT_TRUE(j.contains(key)) << key;
+  EXPECT_EQ(j["mode"], "impostor");
+  EXPECT_EQ(j["instances"], 12);
+  EXPECT_EQ(j["triangles_per_model"], 4254);
+  EXPECT_EQ(j["frames"], 20) << "--fixed-dt 0.1 over 2 s";
+  EXPECT_GT(j["fps"]["mean"].get<double>(), 0.0);
+  EXPECT_LE(j["frame_ms"]["p50"].get<double>(), j["frame_ms"]["p95"].get<double>());
+  EXPECT_LE(j["frame_ms"]["p95"].get<double>(), j["frame_ms"]["max"].get<double>());
+  EXPECT_GE(j["failure_rate"].get<double>(), 0.0);
+  EXPECT_LE(j["failure_rate"].get<double>(), 1.0);
+  EXPECT_GT(j["impostor_renders"].get<int>(), 0);
+  EXPECT_LE(j["cache"]["bytes"].get<double>(), 8.0 * 1024 * 1024) << "cache_mb respected";
+  EXPECT_EQ(j["reference"]["frames_compared"], 4);
+  EXPECT_GT(j["reference"]["psnr_db_mean"].get<double>(), 10.0);
+  fs::remove_all(dir);
+}
+
+TEST(BenchCli, TrueModeLeavesImpostorFieldsNull) {
+  namespace fs = std::filesystem;
+  const fs::path report = fs::temp_directory_path() / ("canopy-bench-true-" + std::to_string(getpid()) + ".json");
+  const Exec r = run("--scene server/scenes/thesis-4k-80.json --mode true --fixed-dt 0.5 --duration 1 "
+                    "--width 64 --height 48 --quiet --report " + report.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  std::ifstream f(report);
+  const nlohmann::json j = nlohmann::json::parse(f);
+  EXPECT_EQ(j["mode"], "true");
+  EXPECT_TRUE(j["failure_rate"].is_null());
+  EXPECT_TRUE(j["cache"].is_null());
+  EXPECT_EQ(j["frames"], 2);
+  EXPECT_GT(j["triangles_per_second"].get<double>(), 0.0);
+  fs::remove(report);
+}
+
+}  // namespace
