@@ -9,7 +9,8 @@
 
 Options: --duration S (impostored runs; true runs use min(S, 10)), --scene FILE, --out DIR
 (reports, tables, plots; default build/bench), --width/--height, --reference-every N.
-Every number comes from a canopy-bench report written in this run.
+Every number comes from a canopy-bench report written in this run. CANOPY_BENCH=PATH picks
+another canopy-bench binary.
 """
 import argparse
 import json
@@ -20,7 +21,7 @@ import sys
 import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-BENCH = os.path.join(ROOT, "build", "bin", "canopy-bench")
+BENCH = os.environ.get("CANOPY_BENCH") or os.path.join(ROOT, "build", "bin", "canopy-bench")
 SCENES = os.path.join(ROOT, "server", "scenes")
 
 
