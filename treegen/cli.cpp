@@ -47,10 +47,14 @@ std::string species_list() {
   return s;
 }
 
-[[noreturn]] void fail(Exit code, const std::string& msg) {
-  std::fprintf(stderr, "canopy-treegen: %s\n", msg.c_str());
-  std::exit(static_cast<int>(code));
-}
+// Failures are thrown and turned into the exit code in main(), so parse() also runs in-process
+// (tests/fuzz/treegen_cli_fuzz.cpp includes this file with CANOPY_TREEGEN_CLI_NO_MAIN).
+struct Failure {
+  Exit code;
+  std::string message;
+};
+
+[[noreturn]] void fail(Exit code, const std::string& msg) { throw Failure{code, msg}; }
 
 template <class T>
 std::optional<T> parse_number(std::string_view s) {
@@ -136,9 +140,7 @@ void write_out(const Options& o, const tg::Tree& t) {
   if (e != tg::Error::None) fail(Exit::Internal, tg::error_message(e));
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int run(int argc, char** argv) {
   Options o = parse(argc, argv);
   if (o.help) {
     std::string help = kHelp;
@@ -157,3 +159,16 @@ int main(int argc, char** argv) {
   if (o.stats || o.out.empty()) print_stats(o, tree);
   return 0;
 }
+
+}  // namespace
+
+#ifndef CANOPY_TREEGEN_CLI_NO_MAIN
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const Failure& f) {
+    std::fprintf(stderr, "canopy-treegen: %s\n", f.message.c_str());
+    return static_cast<int>(f.code);
+  }
+}
+#endif

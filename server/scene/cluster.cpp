@@ -18,7 +18,7 @@ float dist2(glm::vec3 a, glm::vec3 b) {
 std::vector<glm::vec3> kmeans_pp(const std::vector<glm::vec3>& pts, std::size_t k, Rng& rng) {
   std::vector<glm::vec3> centres{pts[rng.below(pts.size())]};
   std::vector<double> d2(pts.size());
-  for (std::size_t i = 0; i < pts.size(); ++i) d2[i] = dist2(pts[i], centres[0]);
+  for (std::size_t i = 0; i < pts.size(); ++i) d2[i] = static_cast<double>(dist2(pts[i], centres[0]));
   while (centres.size() < k) {
     double total = 0.0;
     for (double d : d2) total += d;
@@ -29,7 +29,7 @@ std::vector<glm::vec3> kmeans_pp(const std::vector<glm::vec3>& pts, std::size_t 
     }
     centres.push_back(pts[pick]);
     for (std::size_t i = 0; i < pts.size(); ++i)
-      d2[i] = std::min<double>(d2[i], dist2(pts[i], pts[pick]));
+      d2[i] = std::min(d2[i], static_cast<double>(dist2(pts[i], pts[pick])));
   }
   return centres;
 }

@@ -225,7 +225,8 @@ bool read_keyframe(detail::Checker& c, const nlohmann::json& v, const std::strin
   if (!c.numbers(*pos, detail::key_path(p, "pos"), 3, -1.0e6, 1.0e6, &k.pos.x)) return false;
   if (!c.number(*yaw, detail::key_path(p, "yaw"), -1.0e6, 1.0e6, k.yaw)) return false;
   if (const auto* pitch = c.member(v, p, "pitch", false))
-    if (!c.number(*pitch, detail::key_path(p, "pitch"), -kMaxPitch, kMaxPitch, k.pitch))
+    if (!c.number(*pitch, detail::key_path(p, "pitch"), -static_cast<double>(kMaxPitch),
+                  static_cast<double>(kMaxPitch), k.pitch))
       return false;
   if (const auto* fov = c.member(v, p, "fov", false))
     if (!c.number(*fov, detail::key_path(p, "fov"), 1.0, 179.0, k.fov)) return false;
@@ -303,7 +304,9 @@ Camera KeyframePath::at(double seconds) const {
   const Keyframe &k0 = keys_[a], &k1 = keys_[i], &k2 = keys_[i + 1], &k3 = keys_[b];
   const double h = k2.t - k1.t, s = (seconds - k1.t) / h;
   const double d1 = k2.t - k0.t, d2 = k3.t - k1.t;
-  auto interp = [&](double v0, double v1, double v2, double v3) {
+  auto interp = [&](float f0, float f1, float f2, float f3) {
+    const double v0 = static_cast<double>(f0), v1 = static_cast<double>(f1),
+                 v2 = static_cast<double>(f2), v3 = static_cast<double>(f3);
     return hermite(v1, (v2 - v0) / d1, v2, (v3 - v1) / d2, h, s);
   };
   Camera c;

@@ -78,8 +78,8 @@ class Grid {
 };
 
 glm::vec2 random_point(Rng& rng, const Area& a) {
-  return {static_cast<float>(rng.uniform(a.min.x, a.max.x)),
-          static_cast<float>(rng.uniform(a.min.y, a.max.y))};
+  return {static_cast<float>(rng.uniform(static_cast<double>(a.min.x), static_cast<double>(a.max.x))),
+          static_cast<float>(rng.uniform(static_cast<double>(a.min.y), static_cast<double>(a.max.y)))};
 }
 
 // Dart throwing: uniform candidates until `count` new points or the dart budget is spent.
@@ -168,7 +168,7 @@ Instance make_instance(std::uint32_t model, glm::vec2 xz, const SpeciesSpec& s, 
   in.position = {xz.x, ground ? ground(xz.x, xz.y) : 0.0f, xz.y};
   in.yaw_deg = static_cast<float>(rng.uniform(0.0, 360.0));
   if (in.yaw_deg >= 360.0f) in.yaw_deg = 0.0f;
-  in.scale = static_cast<float>(rng.uniform(s.scale.x, s.scale.y));
+  in.scale = static_cast<float>(rng.uniform(static_cast<double>(s.scale.x), static_cast<double>(s.scale.y)));
   in.scale = std::clamp(in.scale, s.scale.x, s.scale.y);
   return in;
 }
@@ -203,7 +203,7 @@ Area auto_area(const std::vector<SpeciesSpec>& species, const std::vector<ModelB
                const PlacementConfig& c) {
   double sum = 0.0;
   for (std::size_t k = 0; k < species.size() && k < bounds.size(); ++k) {
-    const double s = species_spacing(species[k], bounds[k], c);
+    const double s = static_cast<double>(species_spacing(species[k], bounds[k], c));
     sum += static_cast<double>(species[k].count) * s * s;
   }
   const float half = 0.5f * std::max(10.0f, static_cast<float>(std::sqrt(2.0 * sum)));

@@ -40,7 +40,9 @@ Decision Pacer::decide(std::int64_t now_us) {
     if (!unacked_.empty()) return {FrameKind::none, unacked_.front().second + config_.ack_timeout_us};
     return {};
   }
-  const std::int64_t next_allowed = ever_started_ ? last_start_us_ + period_us() : now_us;
+  // A session that never rendered is due at once (time 0): "now" would move with the clock and
+  // lose every time against overdue sessions, starving new viewers under overload.
+  const std::int64_t next_allowed = ever_started_ ? last_start_us_ + period_us() : 0;
   const bool still = !camera_seen_ || now_us - last_camera_us_ >= config_.still_us;
   if (dirty_) {
     // A settings change or the spawn view while the camera is still goes straight to refined.

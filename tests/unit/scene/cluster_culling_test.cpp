@@ -86,8 +86,9 @@ TEST(Cluster, DeterministicPerSeedAndExplicitK) {
 cs::Camera random_camera(cs::Rng& rng, const cs::Area& area) {
   cs::Camera c;
   const glm::vec2 lo = area.min - 0.3f * area.size(), hi = area.max + 0.3f * area.size();
-  c.pos = {static_cast<float>(rng.uniform(lo.x, hi.x)), static_cast<float>(rng.uniform(-5, 40)),
-           static_cast<float>(rng.uniform(lo.y, hi.y))};
+  c.pos = {static_cast<float>(rng.uniform(static_cast<double>(lo.x), static_cast<double>(hi.x))),
+           static_cast<float>(rng.uniform(-5, 40)),
+           static_cast<float>(rng.uniform(static_cast<double>(lo.y), static_cast<double>(hi.y)))};
   c.yaw = static_cast<float>(rng.uniform(0, 360));
   c.pitch = static_cast<float>(rng.uniform(-70, 70));
   c.fov = static_cast<float>(rng.uniform(25, 110));

@@ -42,6 +42,22 @@ TEST(Pacer, SpawnFrameIsRefinedThenIdle) {
   EXPECT_EQ(s.p.decide(2000 * kMs).due_us, -1);  // nothing to do until an event
 }
 
+TEST(Pacer, NewSessionIsDueBeforeOverdueOnes) {
+  // Under overload every started session is overdue (due in the past). A session that never
+  // rendered must still sort first, or the render thread (earliest due first) starves it.
+  Sim old_session({.target_fps = 30});
+  old_session.step(0);
+  old_session.p.on_camera(10 * kMs);
+  const std::int64_t now = 5000 * kMs;
+  const Decision overdue = old_session.p.decide(now);
+  ASSERT_NE(overdue.kind, FrameKind::none);
+  EXPECT_LT(overdue.due_us, now);
+  Pacer fresh({.target_fps = 30});
+  const Decision first = fresh.decide(now);
+  ASSERT_NE(first.kind, FrameKind::none);
+  EXPECT_LT(first.due_us, overdue.due_us);
+}
+
 TEST(Pacer, MovingCameraPacedAtTargetFps) {
   Sim s({.target_fps = 25});
   s.step(0);
