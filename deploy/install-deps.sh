@@ -10,6 +10,7 @@ set -euo pipefail
 runtime=(
   libegl1 libgl1 libegl-mesa0 libgl1-mesa-dri libgbm1   # EGL + GL 4.5 through glvnd, llvmpipe
   libepoxy0 libopenimageio2.4 libwebsockets17 libturbojpeg0 ca-certificates
+  curl                                                  # the Docker image's HEALTHCHECK
 )
 build=(
   build-essential cmake ninja-build pkg-config git
@@ -22,11 +23,14 @@ build=(
 )
 tools=(
   chromium nginx-light curl python3 procps gnuplot-nox   # gnuplot: benchmark plots
+  yamllint                                               # deploy-static: compose + k8s YAML
 )
 # Node.js may come from another source (NodeSource bundles npm and conflicts with Debian's npm):
 # take Debian's only when the command is missing.
 command -v node >/dev/null || tools+=(nodejs)
 command -v npm >/dev/null || tools+=(npm)
+# kubectl (kustomize built in) for deploy-static: Debian's kubernetes-client unless one is there.
+command -v kubectl >/dev/null || tools+=(kubernetes-client)
 
 case "${1:-}" in
   --runtime) want=("${runtime[@]}") ;;
