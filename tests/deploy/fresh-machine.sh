@@ -22,7 +22,7 @@ set -euo pipefail
 repo=$(cd "$(dirname "$(readlink -f "$0")")/../.." && pwd)
 
 source_mode=head keep=0 skip_test=0 keep_going=0 test_failed=0 host_ca=0
-mirror=http://deb.debian.org/debian
+mirror=${CANOPY_DEBIAN_MIRROR:-}  # empty: debootstrap's own default mirror
 while [ $# -gt 0 ]; do
   case "$1" in
     --worktree) source_mode=worktree ;;
@@ -91,8 +91,8 @@ mount_in() {  # mount_in TARGET MOUNT-ARGS...
   mounts+=("$target")
 }
 
-phase "debootstrap bookworm (minbase) from $mirror into $root"
-debootstrap --variant=minbase bookworm "$root" "$mirror" >"$logs/debootstrap.log" 2>&1 ||
+phase "debootstrap bookworm (minbase) from ${mirror:-the default mirror} into $root"
+debootstrap --variant=minbase bookworm "$root" ${mirror:+"$mirror"} >"$logs/debootstrap.log" 2>&1 ||
   { tail -20 "$logs/debootstrap.log" >&2; exit 1; }
 cp /etc/resolv.conf "$root/etc/resolv.conf"
 if [ "$host_ca" -eq 1 ] && compgen -G "/usr/local/share/ca-certificates/*.crt" >/dev/null; then

@@ -13,7 +13,8 @@
 # Not part of ./canopy test (network + debootstrap); see deploy/README.md.
 set -euo pipefail
 repo=$(cd "$(dirname "$(readlink -f "$0")")/../.." && pwd)
-bin=$repo/build/bin mirror=http://deb.debian.org/debian keep=0
+# mirror empty: debootstrap's own default mirror
+bin=$repo/build/bin mirror=${CANOPY_DEBIAN_MIRROR:-} keep=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --bin) bin=$2; shift ;;
@@ -51,7 +52,7 @@ trap cleanup EXIT
 trap 'exit 130' INT TERM
 
 echo "runtime-root: debootstrap into $root" >&2
-debootstrap --variant=minbase bookworm "$root" "$mirror" >"$logs/debootstrap.log" 2>&1 ||
+debootstrap --variant=minbase bookworm "$root" ${mirror:+"$mirror"} >"$logs/debootstrap.log" 2>&1 ||
   { tail -20 "$logs/debootstrap.log"; exit 1; }
 cp /etc/resolv.conf "$root/etc/resolv.conf"
 for m in proc sys dev; do
