@@ -8,7 +8,6 @@
 #include <chrono>
 #include <unordered_map>
 
-#include "impostor/cache.hpp"
 
 namespace canopy::engine {
 namespace {
@@ -45,11 +44,11 @@ constexpr gl::Slot decode_slot(impostor::SlotHandle h) {
 
 const char* mode_name(Mode m) { return m == Mode::True ? "true" : "impostor"; }
 
-// The impostor policy's Device, on the shared texture arrays. Per view: it owns the slots
-// that view's cache allocated, the baked quads, and the timer feeding the view's cost model.
+// The impostor policy's Device, on the shared texture arrays: it owns the slots the shared
+// cache allocated and their baked quads. Bake times go to the timer of the view being planned.
 class GlImpostorDevice final : public impostor::Device {
  public:
-  GlImpostorDevice(Engine& engine, bool queries) : engine_(engine), timer(queries) {}
+  explicit GlImpostorDevice(Engine& engine) : engine_(engine) {}
   ~GlImpostorDevice() override {
     for (const auto& [h, q] : quads_) engine_.atlas_.free(decode_slot(h));
   }
@@ -77,9 +76,9 @@ class GlImpostorDevice final : public impostor::Device {
     in.height = b.height;
     in.hull = engine_.forest_.models()[r.model].hull;
     const double t0 = now_ms();
-    timer.begin({kBake, r.model, uint32_t(lod), 1});
+    if (timer) timer->begin({kBake, r.model, uint32_t(lod), 1});
     it->second = engine_.atlas_.bake(engine_.renderer_, gpu.mesh(r.model, lod), in, decode_slot(h));
-    timer.end();
+    if (timer) timer->end();
     bake_cpu_ms += now_ms() - t0;
     ++bakes;
   }
@@ -89,7 +88,7 @@ class GlImpostorDevice final : public impostor::Device {
   }
 
   Engine& engine_;
-  gl::GpuTimer timer;
+  gl::GpuTimer* timer = nullptr;  // the planned view's (set by Engine::render)
   double bake_cpu_ms = 0;
   uint32_t bakes = 0;
 
@@ -108,7 +107,8 @@ bool Engine::init(const impostor::Config& cfg, std::string& error) {
   cfg_ = cfg.resolved();
   gpu_ = std::make_unique<GpuForest>(forest_);
   if (!renderer_.init(error)) return false;
-  const impostor::Cache sizing(cfg_);
+  cache_ = std::make_unique<impostor::Cache>(cfg_);
+  const impostor::Cache& sizing = *cache_;
   GLint max_layers = 256;
   glGetIntegerv(GL_MAX_ARRAY_TEXTURE_LAYERS, &max_layers);
   std::vector<gl::SizeClass> classes;
@@ -123,22 +123,23 @@ bool Engine::init(const impostor::Config& cfg, std::string& error) {
   const char* renderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
   const bool software = renderer && std::string(renderer).find("llvmpipe") != std::string::npos;
   use_queries_ = !software && epoxy_has_gl_extension("GL_ARB_timer_query");
+  device_ = std::make_unique<GlImpostorDevice>(*this);
   return true;
 }
 
 View Engine::make_view() {
   View v;
-  v.planner_ = std::make_unique<impostor::Planner>(cfg_);
+  v.planner_ = std::make_unique<impostor::Planner>(cfg_, *cache_);
   for (uint32_t m = 0; m < forest_.models().size(); ++m)
     v.planner_->set_lod_quality(m, forest_.models()[m].lod_quality);
   v.metrics_ = std::make_unique<impostor::Metrics>(cfg_);
-  v.device_ = std::make_unique<GlImpostorDevice>(*this, use_queries_);
+  v.timer_ = std::make_unique<gl::GpuTimer>(use_queries_);
   return v;
 }
 
 void Engine::collect_timings(View& view) {
   impostor::CostModel& cost = view.planner_->cost();
-  view.device_->timer.collect([&](const gl::TimerTag& t, double ms) {
+  view.timer_->collect([&](const gl::TimerTag& t, double ms) {
     switch (t.kind) {
       case kBake: cost.observe_bake(t.model, int(t.lod), float(ms)); break;
       case kTrue: cost.observe_true(t.model, int(t.lod), float(ms / std::max(1u, t.count))); break;
@@ -175,7 +176,7 @@ void Engine::draw_planned(View& view, const std::vector<uint32_t>& visible, cons
       batch_storage_[model * size_t(max_lods) + size_t(lod)].push_back(inst);
     } else if (rep.kind == impostor::Kind::impostor) {
       const impostor::CacheEntry* e = cache.get(rep.entry);
-      const gl::BakedQuad* q = e ? view.device_->quad(e->slot) : nullptr;
+      const gl::BakedQuad* q = e ? device_->quad(e->slot) : nullptr;
       if (!q) return;
       quads_.push_back(gl::place_quad(*q, inst, forest_.models()[model].tree.bounds.height,
                                       decode_slot(e->slot)));
@@ -187,7 +188,7 @@ void Engine::draw_planned(View& view, const std::vector<uint32_t>& visible, cons
     if (fading) add(d.object, d.previous, 1.0f - d.blend);
   }
   (void)visible;
-  gl::GpuTimer& timer = view.device_->timer;
+  gl::GpuTimer& timer = *view.timer_;
   for (uint32_t m = 0; m < gpu_->model_count(); ++m) {
     for (int lod = 0; lod < gpu_->lod_count(m); ++lod) {
       const auto& inst = batch_storage_[m * size_t(max_lods) + size_t(lod)];
@@ -237,14 +238,15 @@ FrameStats Engine::render(View& view, const FrameRequest& req, const gl::Framebu
     in.budget_ms = 1000.0f / std::max(0.1f, req.target_fps);
     in.objects = objects_;
     in.last_frame_ms = req.last_frame_ms;
-    view.device_->bake_cpu_ms = 0;
-    view.device_->bakes = 0;
+    device_->bake_cpu_ms = 0;
+    device_->bakes = 0;
+    device_->timer = view.timer_.get();
     const double tp = now_ms();
-    const impostor::FramePlan& plan = view.planner_->plan(in, *view.device_);
+    const impostor::FramePlan& plan = view.planner_->plan(in, *device_);
     const double plan_total = now_ms() - tp;
     view.has_plan_ = true;
     view.metrics_->observe(plan);
-    s.bake_ms = view.device_->bake_cpu_ms;
+    s.bake_ms = device_->bake_cpu_ms;
     s.plan_ms = std::max(0.0, plan_total - s.bake_ms);
     s.bakes = uint32_t(plan.bakes.size());
     s.critical = plan.critical;

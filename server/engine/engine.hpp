@@ -2,9 +2,9 @@
 //
 // PURPOSE
 //   Ties the pure-CPU impostor policy (impostor/) to the thin GL layer (gl/) for one Forest.
-//   Engine owns the GL-side resources shared by every viewer (meshes, impostor texture arrays,
-//   renderer); a View holds one viewer's planner (and with it its impostor cache entries),
-//   metrics and cross-frame state. Mode::True draws every visible tree as full geometry (LOD 0)
+//   Engine owns what every viewer shares: meshes, the renderer, the impostor texture arrays and
+//   the impostor cache (an impostor baked for one viewer serves every other whose view of that
+//   model is close enough); a View holds one viewer's planner, cost model, metrics and timers. Mode::True draws every visible tree as full geometry (LOD 0)
 //   — the baseline the thesis compares against; Mode::Impostor runs the GREMM frame loop.
 // USAGE
 //   auto ctx = gl::Context::create();  Engine engine(*forest);  engine.init(cfg, err);
@@ -27,6 +27,7 @@
 #include "gl/impostor_atlas.hpp"
 #include "gl/renderer.hpp"
 #include "gl/timer.hpp"
+#include "impostor/cache.hpp"
 #include "impostor/config.hpp"
 #include "impostor/metrics.hpp"
 #include "impostor/planner.hpp"
@@ -68,7 +69,7 @@ class View {
   View() = default;
   std::unique_ptr<impostor::Planner> planner_;
   std::unique_ptr<impostor::Metrics> metrics_;
-  std::unique_ptr<GlImpostorDevice> device_;
+  std::unique_ptr<gl::GpuTimer> timer_;  // this view's GL timings, for its cost model
   bool has_plan_ = false;
 };
 
@@ -88,6 +89,7 @@ class Engine {
   const Forest& forest() const { return forest_; }
   const impostor::Config& config() const { return cfg_; }
   size_t atlas_bytes() const { return atlas_.bytes(); }
+  const impostor::Cache& cache() const { return *cache_; }
   bool timer_queries() const { return use_queries_; }
 
  private:
@@ -102,6 +104,8 @@ class Engine {
   std::unique_ptr<GpuForest> gpu_;
   gl::ForestRenderer renderer_;
   gl::ImpostorAtlas atlas_;
+  std::unique_ptr<impostor::Cache> cache_;        // shared by every View's planner
+  std::unique_ptr<GlImpostorDevice> device_;      // after atlas_: it frees its slots there
   bool use_queries_ = false;
   std::vector<uint32_t> visible_;
   std::vector<impostor::VisibleObject> objects_;

@@ -68,7 +68,18 @@ struct Planner::ObjState {
   bool yaw_valid = false;
 };
 
-Planner::Planner(const Config& cfg) : cfg_(cfg.resolved()), cost_(cfg_), cache_(cfg_) {
+Planner::Planner(const Config& cfg, Cache& shared)
+    : cfg_(cfg.resolved()), cost_(cfg_), cache_(shared) {
+  init_lod_defaults();
+}
+
+Planner::Planner(const Config& cfg)
+    : cfg_(cfg.resolved()), cost_(cfg_), own_cache_(std::make_unique<Cache>(cfg_)),
+      cache_(*own_cache_) {
+  init_lod_defaults();
+}
+
+void Planner::init_lod_defaults() {
   for (int lod = 0; lod < CostModel::kMaxLods; ++lod) {
     default_lod_quality_[static_cast<std::size_t>(lod)] = lod_quality(lod, cfg_.lod_quality_step);
   }

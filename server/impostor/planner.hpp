@@ -34,6 +34,7 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <vector>
 
@@ -114,6 +115,11 @@ struct FramePlan {
 class Planner {
  public:
   explicit Planner(const Config& cfg = {});
+  // Shares `shared` (which must outlive the planner) with other planners: several viewers of
+  // one scene then reuse each other's impostors (views are per planner, impostors per model).
+  // Plans of planners sharing a cache must not run concurrently; each plan() starts a cache
+  // frame, so an entry is protected during the plan that uses it and the draw that follows.
+  Planner(const Config& cfg, Cache& shared);
   ~Planner();
   Planner(const Planner&) = delete;
   Planner& operator=(const Planner&) = delete;
@@ -159,10 +165,12 @@ class Planner {
   [[nodiscard]] FitQuery query_of(const Work& w) const;
   [[nodiscard]] float draw_cost(const Representation& r, std::uint32_t model) const;
   ObjState* state_of(std::uint32_t object);
+  void init_lod_defaults();
 
   Config cfg_;
   CostModel cost_;
-  Cache cache_;
+  std::unique_ptr<Cache> own_cache_;  // null when the cache is shared
+  Cache& cache_;
   FramePlan plan_;
   std::uint64_t frame_ = 0;
   CameraFrame cam_;

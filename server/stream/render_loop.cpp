@@ -101,7 +101,7 @@ void RenderLoop::render_main() {
 
   while (!stop_) {
     const auto sessions = hub_.snapshot();
-    // Forget views of sessions that left (their cache entries go with the planner).
+    // Forget views of sessions that left (their impostors stay in the shared cache).
     for (auto it = views.begin(); it != views.end();) {
       const bool live = std::any_of(sessions.begin(), sessions.end(), [&](const auto& s) { return s->id == it->first; });
       it = live ? std::next(it) : views.erase(it);
@@ -124,13 +124,8 @@ void RenderLoop::render_main() {
       }
     }
     if (now >= next_cache_report) {
-      std::uint64_t bytes = 0, entries = 0;
-      for (const auto& [id, vs] : views) {
-        const auto cs = vs.view.planner().cache().stats();
-        bytes += cs.bytes;
-        entries += cs.entries;
-      }
-      metrics_.cache(bytes, entries);
+      const auto cs = eng->cache().stats();  // one cache, shared by every session's planner
+      metrics_.cache(cs.bytes, cs.entries);
       next_cache_report = now + 1'000'000;
     }
     if (!best) {
