@@ -494,3 +494,36 @@ TEST(ImpostorPlanner, HundredThousandInstances) {
 
 }  // namespace
 }  // namespace canopy::impostor
+
+namespace canopy::impostor {
+namespace {
+
+TEST(ImpostorPlanner, PlannersSharingACacheReuseEachOthersImpostors) {
+  // Viewer A bakes an impostor of a far tree; viewer B, looking at the same tree from nearly
+  // the same direction and with no time to bake (zero budget, no forced bakes), draws A's
+  // impostor instead of drawing the tree true.
+  Config c = quiet_config();
+  Cache shared(c.resolved());
+  RecordingDevice dev;
+  Config starved = c;
+  starved.min_bakes_per_frame = -1;
+  starved.min_bake_fraction = -1.0f;
+  Planner a(c, shared), b(starved, shared);
+  const std::vector<VisibleObject> objs = {tree(0, {0, 0, -60})};
+  const FramePlan& pa = a.plan(input(camera_at({0, 0, 0}), objs, 20.0f), dev);
+  ASSERT_EQ(pa.bakes.size(), 1u);
+  EXPECT_EQ(shared.size(), 1u);
+  const FramePlan& pb = b.plan(input(camera_at({0.5f, 0, 0}), objs, 0.0f), dev);
+  EXPECT_TRUE(pb.bakes.empty());
+  EXPECT_EQ(pb.draws[0].current.kind, Kind::impostor);
+  EXPECT_EQ(pb.draws[0].current.entry, pa.draws[0].current.entry);
+  EXPECT_EQ(shared.size(), 1u) << "no second impostor for the same view";
+  EXPECT_EQ(&a.cache(), &b.cache());
+  Planner alone(starved);  // the same viewer with a cache of its own has nothing to draw with
+  const FramePlan& pc = alone.plan(input(camera_at({0.5f, 0, 0}), objs, 0.0f), dev);
+  EXPECT_EQ(pc.draws[0].current.kind, Kind::true_geometry);
+  EXPECT_TRUE(pc.draws[0].fallback);
+}
+
+}  // namespace
+}  // namespace canopy::impostor
