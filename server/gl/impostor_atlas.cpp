@@ -39,6 +39,9 @@ flat in float v_tint;
 flat in float v_alpha;
 uniform sampler2DArray u_tex;
 out vec4 o_colour;
+)";
+
+constexpr const char* kQuadFragmentMain = R"(
 void main() {
   vec4 c = texture(u_tex, vec3(v_uv, v_layer));  // premultiplied colour
   // Screen-door transparency: keep the fragment with probability alpha (texel coverage times
@@ -47,7 +50,7 @@ void main() {
   // Magnified or 1:1 (level 0), texels are covered or not and bilinear edges are best cut at
   // one half, like the rasterised geometry they replace; minified texels average partial
   // coverage, which the dither reproduces on average.
-  float ign = fract(52.9829189 * fract(dot(gl_FragCoord.xy, vec2(0.06711056, 0.00583715))));
+  float ign = screen_door_noise();
   float lod = clamp(textureQueryLod(u_tex, v_uv).y, 0.0, 1.0);
   float threshold = mix(0.5, ign, lod);
   if (v_alpha < 0.999) threshold = ign;  // cross-fades are dithered throughout
@@ -170,7 +173,8 @@ bool ImpostorAtlas::init(const std::vector<SizeClass>& classes, std::string& err
     depth_.push_back(rb);
   }
   glCreateFramebuffers(1, &fbo_);
-  quad_prog_ = build_program(kQuadVertex, kQuadFragment, error);
+  const std::string quad_fragment = std::string(kQuadFragment) + kScreenDoorGlsl + kQuadFragmentMain;
+  quad_prog_ = build_program(kQuadVertex, quad_fragment.c_str(), error);
   if (!quad_prog_) return false;
   mip_prog_ = build_program(kMipVertex, kMipFragment, error);
   if (!mip_prog_) return false;

@@ -64,8 +64,7 @@ constexpr const char* kTreeFragmentMain = R"(
 void main() {
   // Cross-fades of opaque geometry: screen-door transparency (interleaved gradient noise).
   if (v_alpha < 0.999) {
-    float ign = fract(52.9829189 * fract(dot(gl_FragCoord.xy, vec2(0.06711056, 0.00583715))));
-    if (ign >= v_alpha) discard;
+    if (screen_door_noise() >= v_alpha) discard;
   }
   vec3 n = normalize(v_normal);
   if (u_leaves == 1 && !gl_FrontFacing) n = -n;
@@ -133,7 +132,8 @@ ForestRenderer::~ForestRenderer() {
 }
 
 bool ForestRenderer::init(std::string& error) {
-  const std::string frag = std::string(kTreeFragmentHead) + kLighting + kTreeFragmentMain;
+  const std::string frag =
+      std::string(kTreeFragmentHead) + kScreenDoorGlsl + kLighting + kTreeFragmentMain;
   tree_prog_ = build_program(kTreeVertex, frag.c_str(), error);
   if (!tree_prog_) return false;
   terrain_prog_ = build_program(kTerrainVertex, kTerrainFragment, error);

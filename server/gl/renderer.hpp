@@ -32,6 +32,14 @@ namespace canopy::gl {
 
 inline constexpr glm::vec3 kSkyColour{0.62f, 0.76f, 0.92f};
 
+// GLSL shared by the fragment shaders that fade by screen-door transparency (trees and
+// impostor quads): interleaved gradient noise in [0,1) per pixel.
+inline constexpr const char* kScreenDoorGlsl = R"(
+float screen_door_noise() {
+  return fract(52.9829189 * fract(dot(gl_FragCoord.xy, vec2(0.06711056, 0.00583715))));
+}
+)";
+
 struct TreeBatch {
   const GpuMesh* mesh = nullptr;
   std::span<const InstanceGPU> instances;
