@@ -44,6 +44,8 @@ GET /, GET /healthz (JSON) and GET /metrics (Prometheus text). Flags override --
   --web-root DIR          viewer files (default: client-web/ next to the build)
   --encoder-threads N     JPEG encoder threads (default 2)
   --max-camera-rate N     camera messages per second per session (default 240)
+  --idle-timeout S        close (1008) a session that sent no message for S seconds (default 120)
+  --half-open S           drop a connection silent for S seconds, PING sent at S/2 (default 40)
   --gl auto|device|surfaceless   EGL platform (default auto)
   --help                  this text
 Exit codes: 0 ok (also after SIGTERM/SIGINT), 1 runtime failure, 2 bad usage, 3 file error.)";
@@ -81,7 +83,7 @@ int parse(int argc, char** argv, stream::ServerConfig& c) {
   app::Args a({"scene", "port", "host", "config", "max-sessions", "target-fps", "width", "height", "max-width",
                "max-height", "min-target-fps", "max-target-fps", "quality", "moving-quality", "min-quality",
                "max-quality", "allowed-origins", "token-file", "web-root", "encoder-threads", "max-camera-rate",
-               "gl"},
+               "idle-timeout", "half-open", "gl"},
               {"help"});
   if (!a.parse(argc, argv)) return usage_error(a.error());
   if (a.has("help")) return std::puts(kUsage), -1;
@@ -112,14 +114,16 @@ int parse(int argc, char** argv, stream::ServerConfig& c) {
                           {"quality", &c.quality, 1, 100}, {"moving-quality", &c.moving_quality, 1, 100},
                           {"min-quality", &c.min_quality, 1, 100}, {"max-quality", &c.max_quality, 1, 100},
                           {"encoder-threads", &c.encoder_threads, 1, 16},
-                          {"max-camera-rate", &c.max_camera_rate, 1, 10000}};
+                          {"max-camera-rate", &c.max_camera_rate, 1, 10000},
+                          {"half-open", &c.half_open_s, 2, 3600}};
   for (const IntFlag& f : ints) {
     long long v = *f.field;
     if (!a.integer(f.name, f.lo, f.hi, v)) return usage_error(a.error());
     *f.field = int(v);
   }
   if (!a.number("target-fps", 1, 240, c.target_fps) || !a.number("min-target-fps", 1, 240, c.min_target_fps) ||
-      !a.number("max-target-fps", 1, 240, c.max_target_fps))
+      !a.number("max-target-fps", 1, 240, c.max_target_fps) ||
+      !a.number("idle-timeout", 1, 86400, c.idle_timeout_s))
     return usage_error(a.error());
   if (stream::validate(c, err) != stream::ConfigError::none) return usage_error(err);
   return 0;

@@ -175,6 +175,16 @@ void ServerMetrics::session_rejected(std::string_view reason) {
   else ++rejected_auth_;
 }
 
+void ServerMetrics::session_timed_out() {
+  std::lock_guard lock(mu_);
+  ++timed_out_;
+}
+
+void ServerMetrics::nonfinite_camera() {
+  std::lock_guard lock(mu_);
+  ++nonfinite_;
+}
+
 void ServerMetrics::protocol_error() {
   std::lock_guard lock(mu_);
   ++protocol_errors_;
@@ -194,7 +204,10 @@ std::string ServerMetrics::prometheus(int sessions, int capacity) const {
   counter(out, "canopy_sessions_total", "Sessions accepted since start.", sessions_total_);
   counter(out, "canopy_sessions_rejected_full_total", "Connections closed with 1013 (server full).", rejected_full_);
   counter(out, "canopy_sessions_rejected_auth_total", "Connections refused for origin/token.", rejected_auth_);
-  counter(out, "canopy_protocol_errors_total", "Protocol error messages sent.", protocol_errors_);
+  counter(out, "canopy_sessions_idle_timeout_total", "Sessions closed with 1008 idle_timeout.", timed_out_);
+  counter(out, "canopy_render_nonfinite_camera_total",
+          "Poses whose view or projection matrix was not finite (frame skipped; should stay 0).", nonfinite_);
+  counter(out, "canopy_protocol_errors_total", "Protocol errors detected (replied to or not).", protocol_errors_);
   counter(out, "canopy_frames_sent_total", "Binary frames written to sockets.", frames_sent_);
   counter(out, "canopy_frames_dropped_total", "Frames replaced by a newer one before sending.", frames_dropped_);
   counter(out, "canopy_bytes_sent_total", "Binary frame bytes written.", bytes_sent_);

@@ -64,6 +64,8 @@ class ServerMetrics {
   void frame_dropped();
   void session_opened();
   void session_rejected(std::string_view reason);  // full, unauthorized, ...
+  void session_timed_out();                        // idle timeout (1008 idle_timeout)
+  void nonfinite_camera();                         // render thread: a pose that would give NaN
   void protocol_error();
   void cache(std::uint64_t bytes, std::uint64_t entries);  // impostor cache totals (render thread)
   std::string prometheus(int sessions, int capacity) const;
@@ -72,6 +74,7 @@ class ServerMetrics {
   mutable std::mutex mu_;
   std::uint64_t frames_sent_ = 0, frames_dropped_ = 0, bytes_sent_ = 0;
   std::uint64_t sessions_total_ = 0, rejected_full_ = 0, rejected_auth_ = 0, protocol_errors_ = 0;
+  std::uint64_t timed_out_ = 0, nonfinite_ = 0;
   std::uint64_t cache_bytes_ = 0, cache_entries_ = 0;
   Histogram frame_, render_, encode_, latency_;
 };

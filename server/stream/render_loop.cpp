@@ -25,11 +25,22 @@ scene::Camera to_camera(const protocol::CameraPose& p) {
   return c;
 }
 
+// True when every number the engine derives from this camera is finite (defence in depth: the
+// protocol layer already rejects non-finite and out-of-range poses).
+bool finite_camera(const scene::Camera& c, float aspect) {
+  const glm::mat4 v = c.view(), p = c.projection(aspect, 0.1f, 1000.0f);
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j)
+      if (!std::isfinite(v[i][j]) || !std::isfinite(p[i][j])) return false;
+  return std::isfinite(c.pos.x) && std::isfinite(c.pos.y) && std::isfinite(c.pos.z);
+}
+
 std::uint32_t clamp_u32(double v) { return v <= 0 ? 0u : v >= 4e9 ? 4000000000u : std::uint32_t(v); }
 
 struct ViewState {
   engine::View view;
   float last_frame_ms = 0.0f;
+  scene::Camera last_good;  // the last pose that passed finite_camera
 };
 
 }  // namespace
@@ -149,13 +160,19 @@ void RenderLoop::render_main() {
       job.quality = best_kind == FrameKind::refined ? set.quality : std::min(set.quality, best->moving_quality);
     }
     auto vit = views.find(best->id);
-    if (vit == views.end()) vit = views.emplace(best->id, ViewState{eng->make_view(), 0.0f}).first;
+    if (vit == views.end()) vit = views.emplace(best->id, ViewState{eng->make_view(), 0.0f, forest_.layout().spawn()}).first;
     auto fit = fbs.find({set.width, set.height});
     if (fit == fbs.end()) fit = fbs.emplace(std::make_pair(set.width, set.height), gl::Framebuffer(set.width, set.height)).first;
 
     const bool refined = best_kind == FrameKind::refined;
     engine::FrameRequest req;
     req.camera = to_camera(pose);
+    if (finite_camera(req.camera, float(set.width) / float(set.height))) {
+      vit->second.last_good = req.camera;
+    } else {
+      metrics_.nonfinite_camera();
+      req.camera = vit->second.last_good;
+    }
     req.mode = set.mode == protocol::Mode::true_geometry ? engine::Mode::True : engine::Mode::Impostor;
     // The still frame gets a larger frame budget, so the planner refreshes more impostors.
     req.target_fps = float(refined ? std::max(1.0, set.target_fps / 2.0) : set.target_fps);

@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <deque>
+#include <filesystem>
 #include <nlohmann/json.hpp>
 #include <unordered_map>
 #include <unordered_set>
@@ -87,6 +88,7 @@ struct Connection {
   lws* wsi = nullptr;
   std::uint64_t id = 0;
   std::int64_t opened_us = 0;
+  std::int64_t last_message_us = 0;  // last complete client message (idle timeout)
   bool admitted = false;      // counted against max_sessions
   bool upgrade_authed = false;  // a valid token came with the upgrade URL
   bool hello = false;
@@ -99,6 +101,7 @@ struct Connection {
   std::string close_reason;
   std::uint32_t next_frame_id = 1;
   RateWindow camera_rate{240};
+  std::uint64_t cameras_dropped = 0;
   ErrorBudget errors;
   std::int64_t window_start_us = 0;
   std::uint64_t frames_sent = 0, bytes_sent = 0;
@@ -140,9 +143,13 @@ class Server::Impl {
   }
   void compute_scene_info();
   // HTTP
-  int on_http(lws* wsi, const char* uri);
+  int on_http(lws* wsi, const char* uri, std::size_t len);
   int on_confirm_upgrade(lws* wsi);
-  int respond(lws* wsi, unsigned status, const char* content_type, const std::string& body);
+  // `head_only`: a HEAD request; the headers (Content-Length of `body` included) without the body.
+  int respond(lws* wsi, unsigned status, const char* content_type, const std::string& body, bool head_only = false);
+  // The status line and security headers, then `body` when given (a HEAD passes nullptr).
+  int respond_headers(lws* wsi, unsigned status, const char* content_type, std::size_t length,
+                      const char* cache_control, const std::string* body);
   std::string healthz_body(bool& ready) const;
   // WebSocket
   int on_established(lws* wsi, WsPss* pss);
@@ -158,7 +165,10 @@ class Server::Impl {
   void handle(Connection& c, const proto::Ack& m);
   void handle(Connection& c, const proto::Ping& m);
   void send_text(Connection& c, std::string text);
-  void report_error(Connection& c, proto::ErrorCode code, const std::string& field, const std::string& message);
+  // `reply`: send the `error` message (still subject to the reply rate); `counts`: charge the
+  // error budget. Fatal codes always reply and close.
+  void report_error(Connection& c, proto::ErrorCode code, const std::string& field, const std::string& message,
+                    bool reply = true, bool counts = true);
   void close_with(Connection& c, int code, const std::string& reason, const std::string& message);
   std::string stats_json(Connection& c);
   void begin_shutdown();
@@ -174,6 +184,7 @@ class Server::Impl {
   proto::CameraPose spawn_;
   lws_context* ctx_ = nullptr;
   lws_protocols protocols_[3]{};
+  lws_retry_bo_t retry_{};  // PING after half_open_s / 2 silent, hang up after half_open_s
   int port_ = 0;
   bool stopping_ = false;
   std::int64_t stop_deadline_us_ = 0;
@@ -233,6 +244,9 @@ bool Server::Impl::start(std::string& error) {
   info.options = 0;
   info.max_http_header_data = 8192;  // long URLs get a 414 from on_http, not a dropped socket
   info.timeout_secs = 20;
+  retry_.secs_since_valid_ping = std::uint16_t(std::max(1, cfg_.half_open_s / 2));
+  retry_.secs_since_valid_hangup = std::uint16_t(cfg_.half_open_s);
+  info.retry_and_idle_policy = &retry_;
   ctx_ = lws_create_context(&info);
   if (!ctx_) {
     error = "cannot listen on " + cfg_.host + ":" + std::to_string(cfg_.port) + " (address in use or not local?)";
@@ -266,7 +280,7 @@ void Server::Impl::begin_shutdown() {
 int Server::Impl::on_event(lws* wsi, lws_callback_reasons reason, void* user, void* in, std::size_t len) {
   switch (reason) {
     case LWS_CALLBACK_HTTP:
-      return on_http(wsi, static_cast<const char*>(in));
+      return on_http(wsi, static_cast<const char*>(in), len);
     case LWS_CALLBACK_HTTP_CONFIRM_UPGRADE:
       return on_confirm_upgrade(wsi);
     case LWS_CALLBACK_HTTP_FILE_COMPLETION:
@@ -303,8 +317,14 @@ int Server::Impl::on_event(lws* wsi, lws_callback_reasons reason, void* user, vo
 }
 
 // ---------------------------------------------------------------- HTTP
-int Server::Impl::respond(lws* wsi, unsigned status, const char* content_type, const std::string& body) {
-  std::vector<unsigned char> buf(LWS_PRE + 2048 + body.size());
+int Server::Impl::respond(lws* wsi, unsigned status, const char* content_type, const std::string& body,
+                          bool head_only) {
+  return respond_headers(wsi, status, content_type, body.size(), "no-store", head_only ? nullptr : &body);
+}
+
+int Server::Impl::respond_headers(lws* wsi, unsigned status, const char* content_type, std::size_t length,
+                                  const char* cache_control, const std::string* body) {
+  std::vector<unsigned char> buf(LWS_PRE + 2048 + (body ? body->size() : 0));
   unsigned char* start = buf.data() + LWS_PRE;
   unsigned char* p = start;
   unsigned char* end = buf.data() + buf.size() - 1;
@@ -312,12 +332,15 @@ int Server::Impl::respond(lws* wsi, unsigned status, const char* content_type, c
     return lws_add_http_header_by_name(wsi, reinterpret_cast<const unsigned char*>(name),
                                        reinterpret_cast<const unsigned char*>(value.data()), int(value.size()), &p, end);
   };
-  if (lws_add_http_common_headers(wsi, status, content_type, body.size(), &p, end) ||
+  if (lws_add_http_common_headers(wsi, status, content_type, length, &p, end) ||
       add("x-content-type-options:", "nosniff") || add("content-security-policy:", kContentSecurityPolicy) ||
-      add("cache-control:", "no-store") || add("referrer-policy:", "no-referrer") || lws_finalize_http_header(wsi, &p, end))
+      add("cache-control:", cache_control) || add("referrer-policy:", "no-referrer") ||
+      lws_finalize_http_header(wsi, &p, end))
     return -1;
-  std::memcpy(p, body.data(), body.size());
-  p += body.size();
+  if (body) {
+    std::memcpy(p, body->data(), body->size());
+    p += body->size();
+  }
   // Headers and body in one write (they fit one buffer); lws buffers what the socket refuses.
   if (lws_write(wsi, start, std::size_t(p - start), LWS_WRITE_HTTP_HEADERS) < 0) return -1;
   return lws_http_transaction_completed(wsi) ? -1 : 0;
@@ -337,33 +360,46 @@ std::string Server::Impl::healthz_body(bool& ready) const {
   return j.dump() + "\n";
 }
 
-int Server::Impl::on_http(lws* wsi, const char* uri_c) {
+int Server::Impl::on_http(lws* wsi, const char* uri_c, std::size_t len) {
   const std::string uri = uri_c ? uri_c : "";
-  if (lws_hdr_total_length(wsi, WSI_TOKEN_GET_URI) <= 0)
+  // GET and HEAD only (HEAD: the same headers, no body); lws answers malformed requests itself.
+  const bool head = lws_hdr_total_length(wsi, WSI_TOKEN_HEAD_URI) > 0;
+  if (!head && lws_hdr_total_length(wsi, WSI_TOKEN_GET_URI) <= 0)
     return respond(wsi, 405, "text/plain; charset=utf-8", "method not allowed\n");
-  if (uri.size() > 1024) return respond(wsi, 414, "text/plain; charset=utf-8", "URI too long\n");
+  auto reply = [&](unsigned status, const char* type, const std::string& body) {
+    return respond(wsi, status, type, body, head);
+  };
+  if (uri.size() > 1024 || lws_hdr_total_length(wsi, WSI_TOKEN_HTTP_URI_ARGS) > 1024)
+    return reply(414, "text/plain; charset=utf-8", "URI too long\n");
+  if (uri.size() != len) return reply(400, "text/plain; charset=utf-8", "bad request\n");  // a NUL inside
   if (uri == "/healthz") {
     bool ready = false;
     const std::string body = healthz_body(ready);
-    return respond(wsi, ready ? 200 : 503, "application/json", body);
+    return reply(ready ? 200 : 503, "application/json", body);
   }
   if (uri == "/metrics")
-    return respond(wsi, 200, "text/plain; version=0.0.4; charset=utf-8", metrics_.prometheus(admitted_, cfg_.max_sessions));
-  if (uri == "/ws") return respond(wsi, 400, "text/plain; charset=utf-8", "WebSocket upgrade (canopy.v1) required\n");
+    return reply(200, "text/plain; version=0.0.4; charset=utf-8", metrics_.prometheus(admitted_, cfg_.max_sessions));
+  if (uri == "/ws") return reply(400, "text/plain; charset=utf-8", "WebSocket upgrade (canopy.v1) required\n");
 
   StaticFile f;
   if (uri == "/protocol/canopy-protocol.mjs") f = resolve_static(paths_.protocol_dir, "/canopy-protocol.mjs");
   else f = resolve_static(paths_.web_root, uri);
   if (f.status == StaticStatus::not_found && (uri == "/" || uri == "/index.html"))
-    return respond(wsi, 200, "text/html; charset=utf-8",
-                   "<!doctype html><meta charset=utf-8><title>Canopy</title>"
-                   "<p>canopy-server is running. The web viewer (client-web/) is not installed here; "
-                   "connect a client to <code>/ws</code> (subprotocol canopy.v1).</p>\n");
+    return reply(200, "text/html; charset=utf-8",
+                 "<!doctype html><meta charset=utf-8><title>Canopy</title>"
+                 "<p>canopy-server is running. The web viewer (client-web/) is not installed here; "
+                 "connect a client to <code>/ws</code> (subprotocol canopy.v1).</p>\n");
   switch (f.status) {
-    case StaticStatus::bad_request: return respond(wsi, 400, "text/plain; charset=utf-8", "bad request\n");
-    case StaticStatus::forbidden: return respond(wsi, 403, "text/plain; charset=utf-8", "forbidden\n");
-    case StaticStatus::not_found: return respond(wsi, 404, "text/plain; charset=utf-8", "not found\n");
+    case StaticStatus::bad_request: return reply(400, "text/plain; charset=utf-8", "bad request\n");
+    case StaticStatus::forbidden: return reply(403, "text/plain; charset=utf-8", "forbidden\n");
+    case StaticStatus::not_found: return reply(404, "text/plain; charset=utf-8", "not found\n");
     case StaticStatus::ok: break;
+  }
+  if (head) {
+    std::error_code ec;
+    const auto size = std::filesystem::file_size(f.path, ec);
+    if (ec) return reply(404, "text/plain; charset=utf-8", "not found\n");
+    return respond_headers(wsi, 200, f.mime.c_str(), std::size_t(size), "no-cache", nullptr);
   }
   std::string extra = "x-content-type-options: nosniff\r\ncontent-security-policy: ";
   extra += kContentSecurityPolicy;
@@ -403,6 +439,7 @@ int Server::Impl::on_established(lws* wsi, WsPss* pss) {
   c->wsi = wsi;
   c->id = next_id_++;
   c->opened_us = now_us();
+  c->last_message_us = c->opened_us;
   c->window_start_us = c->opened_us;
   c->camera_rate = RateWindow(std::uint32_t(cfg_.max_camera_rate));
   c->upgrade_authed = upgrade_authed_.erase(wsi) > 0;
@@ -461,13 +498,13 @@ void Server::Impl::close_with(Connection& c, int code, const std::string& reason
 }
 
 void Server::Impl::report_error(Connection& c, proto::ErrorCode code, const std::string& field,
-                                const std::string& message) {
+                                const std::string& message, bool reply, bool counts) {
   if (c.closing) return;
   metrics_.protocol_error();
   const proto::ErrorPolicy policy = proto::error_policy(code);
   const std::int64_t now = now_us();
-  const bool exhausted = !policy.fatal && c.errors.add(now);
-  if (policy.fatal || c.errors.may_reply(now)) {
+  const bool exhausted = !policy.fatal && counts && c.errors.add(now);
+  if (policy.fatal || (reply && c.errors.may_reply(now))) {
     proto::ServerError e;
     e.code = code;
     e.message = message.size() > 1000 ? message.substr(0, 1000) : message;
@@ -495,6 +532,7 @@ int Server::Impl::on_receive(Connection& c, const void* in, std::size_t len, boo
     }
   }
   if (!final_fragment || lws_remaining_packet_payload(c.wsi) > 0) return 0;
+  c.last_message_us = now_us();
   if (!c.rx_skip) handle_text(c, c.rx);
   c.rx.clear();
   c.rx_skip = false;
@@ -553,8 +591,13 @@ void Server::Impl::handle(Connection& c, const proto::Hello& m) {
 void Server::Impl::handle(Connection& c, const proto::Camera& m) {
   const std::int64_t now = now_us();
   if (!c.camera_rate.allow(now)) {
-    if (c.camera_rate.report_due(now))
-      report_error(c, proto::ErrorCode::rate_limited, "", "camera messages over max_camera_rate; dropped");
+    // SPEC.md 3: the first dropped camera and every max_camera_rate-th after it charge the error
+    // budget, so a sustained flood closes the session; the reply goes out at most once a second.
+    const bool counts = c.cameras_dropped++ % std::uint64_t(cfg_.max_camera_rate) == 0;
+    const bool reply = c.camera_rate.report_due(now);
+    if (counts || reply)
+      report_error(c, proto::ErrorCode::rate_limited, "", "camera messages over max_camera_rate; dropped", reply,
+                   counts);
     return;
   }
   {
@@ -635,6 +678,10 @@ void Server::Impl::on_timer(Connection& c) {
   const std::int64_t now = now_us();
   if (!c.closing && c.admitted && !c.hello && now - c.opened_us >= kHelloTimeoutUs) {
     close_with(c, int(proto::CloseCode::policy), "hello_timeout", "no hello within 10 s");
+  } else if (!c.closing && c.hello && double(now - c.last_message_us) >= cfg_.idle_timeout_s * 1e6) {
+    metrics_.session_timed_out();
+    close_with(c, int(proto::CloseCode::policy), "idle_timeout",
+               "no message for " + std::to_string(int(cfg_.idle_timeout_s)) + " s");
   } else if (!c.closing && c.hello && c.session) {
     send_text(c, stats_json(c));
   } else if (c.closing && stopping_) {

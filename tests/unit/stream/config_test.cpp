@@ -1,6 +1,7 @@
 // ServerConfig from JSON and its validation.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
 #include <sstream>
 
@@ -25,7 +26,8 @@ TEST(ServerConfig, JsonKeysApply) {
   std::string err;
   ASSERT_EQ(load_config_json(R"({"port": 9000, "host": "0.0.0.0", "max_sessions": 3, "target_fps": 20,
       "allowed_origins": ["https://a.example", "https://b.example"], "token": "t0k", "max_width": 1024,
-      "quality": 85, "moving_quality": 55, "gl": "surfaceless", "still_ms": 120})", c, err),
+      "quality": 85, "moving_quality": 55, "gl": "surfaceless", "still_ms": 120,
+      "idle_timeout_s": 30, "half_open_s": 10})", c, err),
             ConfigError::none)
       << err;
   EXPECT_EQ(c.port, 9000);
@@ -37,6 +39,8 @@ TEST(ServerConfig, JsonKeysApply) {
   EXPECT_EQ(c.token, "t0k");
   EXPECT_EQ(c.max_width, 1024);
   EXPECT_EQ(c.gl, "surfaceless");
+  EXPECT_DOUBLE_EQ(c.idle_timeout_s, 30);
+  EXPECT_EQ(c.half_open_s, 10);
   EXPECT_EQ(validate(c, err), ConfigError::none) << err;
   EXPECT_EQ(limits_of(c).max_width, 1024);
 }
@@ -72,6 +76,9 @@ TEST(ServerConfig, ValidationCatchesRangesAndInconsistency) {
   check([](ServerConfig& c) { c.gl = "vulkan"; }, ConfigError::out_of_range);
   check([](ServerConfig& c) { c.token = std::string(2000, 'x'); }, ConfigError::out_of_range);
   check([](ServerConfig& c) { c.encoder_threads = 0; }, ConfigError::out_of_range);
+  check([](ServerConfig& c) { c.idle_timeout_s = 0; }, ConfigError::out_of_range);
+  check([](ServerConfig& c) { c.idle_timeout_s = std::nan(""); }, ConfigError::out_of_range);
+  check([](ServerConfig& c) { c.half_open_s = 1; }, ConfigError::out_of_range);
 }
 
 TEST(ServerConfig, TokenNeverAppearsInErrors) {
