@@ -8,6 +8,14 @@ if(TARGET canopy-server)
               LIBS canopy_itest_client canopy_protocol canopy_codec nlohmann_json::nlohmann_json
               TIMEOUT 300)
   add_dependencies(server_gltest canopy-server)
+  # Hostile input, timeouts, storms, extremes (issue 9); the shared protocol vectors drive part of it.
+  canopy_test(hostile_gltest SOURCES hostile_gltest.cpp
+              LIBS canopy_itest_client canopy_protocol canopy_codec canopy_forest nlohmann_json::nlohmann_json
+              TIMEOUT 600)
+  target_include_directories(hostile_gltest PRIVATE ${PROJECT_SOURCE_DIR}/tests/unit/protocol)
+  target_compile_definitions(hostile_gltest PRIVATE
+                             CANOPY_PROTOCOL_VECTORS="${PROJECT_SOURCE_DIR}/protocol/vectors")
+  add_dependencies(hostile_gltest canopy-server)
 endif()
 
 # stream_measure: the issue-5 measurement client (not a test): see stream_measure.cpp.

@@ -59,6 +59,7 @@ class ServerProcess {
   ~ServerProcess();
   bool start(const std::vector<std::string>& args, int timeout_ms = 120000);
   int port() const { return port_; }
+  pid_t pid() const { return pid_; }
   // Sends `sig`, waits; returns the exit status (or -1 when it had to be killed / signalled).
   int stop(int sig, int timeout_ms = 10000);
 
