@@ -692,10 +692,10 @@ void Server::Impl::on_timer(Connection& c) {
 
 int Server::Impl::on_writeable(Connection& c) {
   if (!c.text_out.empty()) {
-    std::string& t = c.text_out.front();
+    const std::string t = std::move(c.text_out.front());
+    c.text_out.pop_front();
     std::vector<unsigned char> buf(LWS_PRE + t.size());
     std::memcpy(buf.data() + LWS_PRE, t.data(), t.size());
-    c.text_out.pop_front();
     if (lws_write(c.wsi, buf.data() + LWS_PRE, t.size(), LWS_WRITE_TEXT) < 0) return -1;
     lws_callback_on_writable(c.wsi);  // more text, a frame, or the close may follow
     return 0;

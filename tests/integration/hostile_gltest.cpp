@@ -657,7 +657,13 @@ TEST_F(Hostile, ConnectionStorm) {
       "%ld\n",
       kRounds, secs, rss0, rss1, rss1 - rss0, fd0, fd1);
   EXPECT_LE(fd1, fd0 + 1);
+#if defined(__SANITIZE_ADDRESS__)
+  // ASAN keeps freed memory in quarantine (RSS grows by design); LeakSanitizer checks the
+  // server's exit instead (a leak fails its exit status at TearDown).
+  std::printf("[hostile] (address sanitizer build: RSS bound not checked, LSAN checks leaks)\n");
+#else
   EXPECT_LT(rss1 - rss0, 16 * 1024);  // no per-connection growth (600 x 27 kB would be 16 MB)
+#endif
   expect_still_serving("connection storm");
 }
 

@@ -14,6 +14,7 @@
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <sstream>
 
 #include "codec/jpeg.hpp"
 #include "protocol/protocol.hpp"
@@ -163,9 +164,11 @@ TEST_F(ServerTest, SettingsChangeFrameSizeAndPing) {
   EXPECT_EQ(pong->id, 42u);
   EXPECT_DOUBLE_EQ(*pong->t_ms, 1234.5);
 
-  auto stats = s.text_of<proto::Stats>(5000);
-  ASSERT_TRUE(stats);
-  EXPECT_EQ(stats->width, 160);
+  // A stats message sent before the settings took effect may already be queued: wait for one
+  // that reports the new size (stats come about once a second).
+  auto stats = s.text_of<proto::Stats>(5000, [](const proto::Stats& x) { return x.width == 160; });
+  ASSERT_TRUE(stats) << "no stats with the new width within 5 s";
+  EXPECT_EQ(stats->height, 96);
   EXPECT_GE(stats->frames_sent, 1u);
 }
 
@@ -298,6 +301,8 @@ TEST(ServerAdmission, SigtermSendsByeAndExitsZero) {
 TEST(ServerAccess, TokenAndOrigin) {
   const std::string token_file = write_file("token.txt", "s3cret-token\n");
   itest::ServerProcess srv;
+  srv.log_path = temp_dir() + "/token-server.log";
+  std::filesystem::remove(srv.log_path);
   ASSERT_TRUE(srv.start({"--scene", tiny_scene(), "--token-file", token_file, "--allowed-origins",
                          "http://good.example,http://127.0.0.1"}));
   WsClient evil;
@@ -326,6 +331,20 @@ TEST(ServerAccess, TokenAndOrigin) {
     s.send(proto::Hello{1, 320, 240, "", "t"});
     ASSERT_TRUE(s.text_of<proto::Welcome>(20000));
   }
+  {
+    Session s;  // a wrong token in hello, close to the real one
+    ASSERT_EQ(s.ws.connect(srv.port(), "/ws", "canopy.v1", "http://good.example"), 101);
+    s.send(proto::Hello{1, 320, 240, "s3cret-tokeN", "t"});
+    EXPECT_EQ(s.wait_close(), 1008);
+  }
+  EXPECT_EQ(srv.stop(SIGTERM), 0);
+  // No secret in the logs: neither the real token nor what clients sent.
+  std::ifstream logf(srv.log_path);
+  std::stringstream log;
+  log << logf.rdbuf();
+  EXPECT_FALSE(log.str().empty()) << "the server logged nothing at all (is stderr captured?)";
+  EXPECT_EQ(log.str().find("s3cret"), std::string::npos) << log.str();
+  EXPECT_EQ(log.str().find("nope"), std::string::npos) << log.str();
 }
 
 TEST(ServerCli, BadFlagsExitTwoWithOneLine) {

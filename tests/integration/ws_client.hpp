@@ -58,6 +58,9 @@ class ServerProcess {
  public:
   ~ServerProcess();
   bool start(const std::vector<std::string>& args, int timeout_ms = 120000);
+  // When set before start(): the server's stderr (and, after the serving line, stdout) is
+  // appended to this file, so a test can inspect what the server logged.
+  std::string log_path;
   int port() const { return port_; }
   pid_t pid() const { return pid_; }
   // Sends `sig`, waits; returns the exit status (or -1 when it had to be killed / signalled).

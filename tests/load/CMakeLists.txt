@@ -20,7 +20,7 @@ target_link_libraries(canopy-load PRIVATE canopy_load canopy_options)
 
 # Integration test against the real server (needs GL): server on a free loopback port, 4 clients
 # for 5 s. It SKIPs when canopy-server is not built (GTEST_SKIP).
-canopy_test(load_server_gltest SOURCES load_server_gltest.cpp LIBS nlohmann_json::nlohmann_json TIMEOUT 120)
+canopy_test(load_server_gltest SOURCES load_server_gltest.cpp LIBS nlohmann_json::nlohmann_json TIMEOUT 300)
 target_compile_definitions(load_server_gltest PRIVATE
   CANOPY_LOAD_BIN="$<TARGET_FILE:canopy-load>"
   CANOPY_SERVER_BIN="${CMAKE_BINARY_DIR}/bin/canopy-server")

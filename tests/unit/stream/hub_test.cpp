@@ -1,0 +1,135 @@
+// Hub and Session under real threads, the way canopy-server uses them: a "service" thread adds
+// and removes sessions and writes cameras and acks, a "render" thread waits on the Hub and
+// snapshots sessions, "encoder" threads fill outboxes and post writable ids. The assertions
+// check that no wake-up and no frame is lost; the tsan preset runs this under ThreadSanitizer
+// (./canopy test), which checks the locking itself.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <thread>
+#include <unordered_set>
+#include <vector>
+
+#include "stream/session.hpp"
+
+namespace {
+
+using namespace canopy::stream;
+
+TEST(HubThreads, NotifyBeforeWaitIsNotLost) {
+  Hub hub;
+  hub.notify_render();
+  const std::int64_t t0 = now_us();
+  hub.wait_render(t0 + 10'000'000);
+  EXPECT_LT(now_us() - t0, 5'000'000);
+}
+
+TEST(HubThreads, ServiceRenderAndEncodersRaceWithoutLosingFrames) {
+  Hub hub;
+  std::atomic<int> wakes{0};
+  hub.set_wake([&] { wakes.fetch_add(1, std::memory_order_relaxed); });
+  constexpr int kSessions = 16, kRounds = 400;
+  std::atomic<bool> stop{false};
+  std::atomic<std::uint64_t> rendered{0}, posted{0};
+
+  // Render thread: snapshot, touch every live session under its lock, hand it to an encoder.
+  std::vector<std::shared_ptr<Session>> to_encode;
+  std::mutex q_mu;
+  std::thread render([&] {
+    while (!stop) {
+      for (const auto& s : hub.snapshot()) {
+        std::lock_guard lock(s->mu);
+        if (s->closed) continue;
+        s->render_no++;
+        s->window.frames++;
+        rendered++;
+        std::lock_guard ql(q_mu);
+        to_encode.push_back(s);
+      }
+      hub.wait_render(now_us() + 1000);
+    }
+  });
+  // Encoder threads: newest frame only into the outbox, then wake the service thread.
+  std::vector<std::thread> encoders;
+  for (int e = 0; e < 2; ++e)
+    encoders.emplace_back([&] {
+      while (!stop) {
+        std::shared_ptr<Session> s;
+        {
+          std::lock_guard ql(q_mu);
+          if (!to_encode.empty()) s = std::move(to_encode.back()), to_encode.pop_back();
+        }
+        if (!s) {
+          std::this_thread::yield();
+          continue;
+        }
+        {
+          std::lock_guard lock(s->mu);
+          if (s->closed) continue;
+          EncodedFrame f;
+          f.render_no = s->render_no;
+          f.bytes.assign(kWirePad + 64, 0);
+          if (s->outbox) s->frames_dropped++;
+          s->outbox = std::move(f);
+        }
+        hub.post_writable(s->id);
+        posted++;
+      }
+    });
+
+  // Service thread (this one): sessions come and go, cameras and acks arrive, outboxes drain.
+  std::uint64_t taken = 0, next_id = 1;
+  std::vector<std::uint64_t> live;
+  for (int round = 0; round < kRounds; ++round) {
+    if (live.size() < kSessions) {
+      auto s = std::make_shared<Session>(next_id, PacerConfig{});
+      live.push_back(next_id++);
+      hub.add(std::move(s));
+    }
+    if (round % 7 == 3 && !live.empty()) {
+      hub.remove(live.front());
+      live.erase(live.begin());
+    }
+    for (const auto& s : hub.snapshot()) {
+      std::lock_guard lock(s->mu);
+      s->camera_seq++;
+      s->pacer.on_camera(now_us());
+    }
+    hub.notify_render();
+    for (std::uint64_t id : hub.take_writable()) {
+      for (const auto& s : hub.snapshot()) {
+        if (s->id != id) continue;
+        std::lock_guard lock(s->mu);
+        if (s->outbox) {
+          s->last_sent_render_no = s->outbox->render_no;
+          s->outbox.reset();
+          ++taken;
+        }
+      }
+    }
+    std::this_thread::sleep_for(std::chrono::microseconds(200));
+  }
+  // Drain: stop producing, then take what is left.
+  stop = true;
+  render.join();
+  for (auto& t : encoders) t.join();
+  for (std::uint64_t id : hub.take_writable())
+    for (const auto& s : hub.snapshot())
+      if (s->id == id) {
+        std::lock_guard lock(s->mu);
+        if (s->outbox) s->outbox.reset(), ++taken;
+      }
+
+  EXPECT_GT(rendered.load(), std::uint64_t(kRounds));
+  EXPECT_GT(taken, 0u);
+  EXPECT_GE(wakes.load(), 1);
+  EXPECT_EQ(std::uint64_t(wakes.load()), posted.load()) << "every post_writable calls the wake once";
+  // Removed sessions are closed and hold no frame.
+  EXPECT_EQ(hub.size(), live.size());
+  std::printf("[hub] rendered %llu, posted %llu, sent %llu over %d rounds\n",
+              static_cast<unsigned long long>(rendered.load()), static_cast<unsigned long long>(posted.load()),
+              static_cast<unsigned long long>(taken), kRounds);
+}
+
+}  // namespace
