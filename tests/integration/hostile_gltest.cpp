@@ -50,7 +50,7 @@ namespace proto = canopy::protocol;
 using namespace std::chrono_literals;
 
 constexpr int kMaxCameraRate = 60;
-constexpr int kIdleTimeoutS = 6;
+constexpr int kIdleTimeoutS = 8;  // well above kHalfOpenS: the two timeouts must not be confused
 constexpr int kHalfOpenS = 4;
 
 int ms_since(Clock::time_point t) {
