@@ -25,14 +25,15 @@ scene::Camera to_camera(const protocol::CameraPose& p) {
   return c;
 }
 
-// True when every number the engine derives from this camera is finite (defence in depth: the
-// protocol layer already rejects non-finite and out-of-range poses).
+// True when the view and projection the engine will build from this camera are finite (the
+// view matrix carries the position). Defence in depth: the protocol layer already rejects
+// non-finite and out-of-range poses.
 bool finite_camera(const scene::Camera& c, float aspect) {
-  const glm::mat4 v = c.view(), p = c.projection(aspect, 0.1f, 1000.0f);
+  const glm::mat4 v = c.view(), p = c.projection(aspect, engine::kNearPlane, engine::kFarPlane);
   for (int i = 0; i < 4; ++i)
     for (int j = 0; j < 4; ++j)
       if (!std::isfinite(v[i][j]) || !std::isfinite(p[i][j])) return false;
-  return std::isfinite(c.pos.x) && std::isfinite(c.pos.y) && std::isfinite(c.pos.z);
+  return true;
 }
 
 std::uint32_t clamp_u32(double v) { return v <= 0 ? 0u : v >= 4e9 ? 4000000000u : std::uint32_t(v); }

@@ -143,7 +143,7 @@ class Server::Impl {
   }
   void compute_scene_info();
   // HTTP
-  int on_http(lws* wsi, const char* uri, std::size_t len);
+  int on_http(lws* wsi, const char* uri);
   int on_confirm_upgrade(lws* wsi);
   // `head_only`: a HEAD request; the headers (Content-Length of `body` included) without the body.
   int respond(lws* wsi, unsigned status, const char* content_type, const std::string& body, bool head_only = false);
@@ -280,7 +280,7 @@ void Server::Impl::begin_shutdown() {
 int Server::Impl::on_event(lws* wsi, lws_callback_reasons reason, void* user, void* in, std::size_t len) {
   switch (reason) {
     case LWS_CALLBACK_HTTP:
-      return on_http(wsi, static_cast<const char*>(in), len);
+      return on_http(wsi, static_cast<const char*>(in));
     case LWS_CALLBACK_HTTP_CONFIRM_UPGRADE:
       return on_confirm_upgrade(wsi);
     case LWS_CALLBACK_HTTP_FILE_COMPLETION:
@@ -360,7 +360,7 @@ std::string Server::Impl::healthz_body(bool& ready) const {
   return j.dump() + "\n";
 }
 
-int Server::Impl::on_http(lws* wsi, const char* uri_c, std::size_t len) {
+int Server::Impl::on_http(lws* wsi, const char* uri_c) {
   const std::string uri = uri_c ? uri_c : "";
   // GET and HEAD only (HEAD: the same headers, no body); lws answers malformed requests itself.
   const bool head = lws_hdr_total_length(wsi, WSI_TOKEN_HEAD_URI) > 0;
@@ -371,7 +371,6 @@ int Server::Impl::on_http(lws* wsi, const char* uri_c, std::size_t len) {
   };
   if (uri.size() > 1024 || lws_hdr_total_length(wsi, WSI_TOKEN_HTTP_URI_ARGS) > 1024)
     return reply(414, "text/plain; charset=utf-8", "URI too long\n");
-  if (uri.size() != len) return reply(400, "text/plain; charset=utf-8", "bad request\n");  // a NUL inside
   if (uri == "/healthz") {
     bool ready = false;
     const std::string body = healthz_body(ready);

@@ -5,6 +5,7 @@
 // (./canopy test), which checks the locking itself.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <thread>
@@ -81,6 +82,19 @@ TEST(HubThreads, ServiceRenderAndEncodersRaceWithoutLosingFrames) {
   // Service thread (this one): sessions come and go, cameras and acks arrive, outboxes drain.
   std::uint64_t taken = 0, next_id = 1;
   std::vector<std::uint64_t> live;
+  // What the WRITEABLE callback does: take each posted session's outbox frame.
+  const auto send_writable = [&] {
+    const auto ids = hub.take_writable();
+    for (const auto& s : hub.snapshot()) {
+      if (std::find(ids.begin(), ids.end(), s->id) == ids.end()) continue;
+      std::lock_guard lock(s->mu);
+      if (s->outbox) {
+        s->last_sent_render_no = s->outbox->render_no;
+        s->outbox.reset();
+        ++taken;
+      }
+    }
+  };
   for (int round = 0; round < kRounds; ++round) {
     if (live.size() < kSessions) {
       auto s = std::make_shared<Session>(next_id, PacerConfig{});
@@ -97,29 +111,14 @@ TEST(HubThreads, ServiceRenderAndEncodersRaceWithoutLosingFrames) {
       s->pacer.on_camera(now_us());
     }
     hub.notify_render();
-    for (std::uint64_t id : hub.take_writable()) {
-      for (const auto& s : hub.snapshot()) {
-        if (s->id != id) continue;
-        std::lock_guard lock(s->mu);
-        if (s->outbox) {
-          s->last_sent_render_no = s->outbox->render_no;
-          s->outbox.reset();
-          ++taken;
-        }
-      }
-    }
+    send_writable();
     std::this_thread::sleep_for(std::chrono::microseconds(200));
   }
   // Drain: stop producing, then take what is left.
   stop = true;
   render.join();
   for (auto& t : encoders) t.join();
-  for (std::uint64_t id : hub.take_writable())
-    for (const auto& s : hub.snapshot())
-      if (s->id == id) {
-        std::lock_guard lock(s->mu);
-        if (s->outbox) s->outbox.reset(), ++taken;
-      }
+  send_writable();
 
   EXPECT_GT(rendered.load(), std::uint64_t(kRounds));
   EXPECT_GT(taken, 0u);
