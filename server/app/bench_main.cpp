@@ -256,7 +256,10 @@ int run(const Options& o) {
   j["cache"] = imp ? nlohmann::json{{"entries", cs.entries}, {"bytes", cs.bytes},
                                     {"budget_bytes", cs.budget_bytes}, {"evictions", cs.evictions},
                                     {"hits", cs.hits}, {"misses", cs.misses},
-                                    {"texture_bytes_held", eng.atlas_bytes()}}
+                                    {"texture_bytes_held", eng.atlas_bytes()},
+                                    {"texture_bytes_peak", eng.atlas().peak_bytes()},
+                                    {"texture_layers", eng.atlas().layers()},
+                                    {"texture_grows", eng.atlas().grows()}}
                    : nlohmann::json(nullptr);
   if (psnr.empty()) {
     j["reference"] = nullptr;

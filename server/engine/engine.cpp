@@ -33,39 +33,40 @@ impostor::Camera policy_camera(const scene::Camera& c, int w, int h) {
   return p;
 }
 
-constexpr impostor::SlotHandle encode_slot(gl::Slot s) {
-  return (impostor::SlotHandle(s.size_class) << 20 | impostor::SlotHandle(s.layer)) + 1;
-}
-constexpr gl::Slot decode_slot(impostor::SlotHandle h) {
-  return {int((h - 1) >> 20), int((h - 1) & 0xfffff)};
-}
-
 }  // namespace
 
 const char* mode_name(Mode m) { return m == Mode::True ? "true" : "impostor"; }
 
-// The impostor policy's Device, on the shared texture arrays: it owns the slots the shared
-// cache allocated and their baked quads. Bake times go to the timer of the view being planned.
+// The impostor policy's Device, on the shared texture atlas: it owns the slots the shared
+// cache allocated and their baked quads, under handles of its own. Bake times go to the timer
+// of the view being planned.
 class GlImpostorDevice final : public impostor::Device {
  public:
   explicit GlImpostorDevice(Engine& engine) : engine_(engine) {}
   ~GlImpostorDevice() override {
-    for (const auto& [h, q] : quads_) engine_.atlas_.free(decode_slot(h));
+    for (const auto& [h, e] : entries_) engine_.atlas_.free(e.slot);
   }
 
   impostor::SlotHandle allocate(const impostor::SlotSpec& spec) override {
     const gl::Slot s = engine_.atlas_.allocate(spec.size_class);
     if (!s.valid()) return impostor::kNoSlot;
-    const impostor::SlotHandle h = encode_slot(s);
-    quads_[h] = gl::BakedQuad{};
+    while (next_ == impostor::kNoSlot || entries_.count(next_)) ++next_;  // after wrap-around
+    const impostor::SlotHandle h = next_++;
+    entries_[h] = {s, gl::BakedQuad{}};
     return h;
   }
+  bool has_room(const impostor::SlotSpec& spec) const override {
+    return engine_.atlas_.has_room(spec.size_class);
+  }
   void release(impostor::SlotHandle h) override {
-    if (quads_.erase(h)) engine_.atlas_.free(decode_slot(h));
+    auto it = entries_.find(h);
+    if (it == entries_.end()) return;
+    engine_.atlas_.free(it->second.slot);
+    entries_.erase(it);
   }
   void bake(const impostor::BakeRequest& r, impostor::SlotHandle h) override {
-    auto it = quads_.find(h);
-    if (it == quads_.end()) return;
+    auto it = entries_.find(h);
+    if (it == entries_.end()) return;
     const GpuForest& gpu = *engine_.gpu_;
     const treegen::Bounds& b = engine_.forest_.models()[r.model].tree.bounds;
     const int lod = std::clamp(r.lod, 0, gpu.lod_count(r.model) - 1);
@@ -77,14 +78,18 @@ class GlImpostorDevice final : public impostor::Device {
     in.hull = engine_.forest_.models()[r.model].hull;
     const double t0 = now_ms();
     if (timer) timer->begin({kBake, r.model, uint32_t(lod), 1});
-    it->second = engine_.atlas_.bake(engine_.renderer_, gpu.mesh(r.model, lod), in, decode_slot(h));
+    it->second.quad = engine_.atlas_.bake(engine_.renderer_, gpu.mesh(r.model, lod), in, it->second.slot);
     if (timer) timer->end();
     bake_cpu_ms += now_ms() - t0;
     ++bakes;
   }
-  const gl::BakedQuad* quad(impostor::SlotHandle h) const {
-    auto it = quads_.find(h);
-    return it == quads_.end() ? nullptr : &it->second;
+  struct Entry {
+    gl::Slot slot;
+    gl::BakedQuad quad;
+  };
+  const Entry* entry(impostor::SlotHandle h) const {
+    auto it = entries_.find(h);
+    return it == entries_.end() ? nullptr : &it->second;
   }
 
   Engine& engine_;
@@ -93,7 +98,8 @@ class GlImpostorDevice final : public impostor::Device {
   uint32_t bakes = 0;
 
  private:
-  std::unordered_map<impostor::SlotHandle, gl::BakedQuad> quads_;
+  std::unordered_map<impostor::SlotHandle, Entry> entries_;
+  impostor::SlotHandle next_ = 1;  // 0 is kNoSlot
 };
 
 View::View(View&&) noexcept = default;
@@ -108,18 +114,28 @@ bool Engine::init(const impostor::Config& cfg, std::string& error) {
   gpu_ = std::make_unique<GpuForest>(forest_);
   if (!renderer_.init(error)) return false;
   cache_ = std::make_unique<impostor::Cache>(cfg_);
+  // The atlas's layers are squares of the largest size class; a budget too small for two of
+  // them (plus the bake depth buffer) lowers the largest class until they fit, so a small
+  // cache_mb still caches impostors, at lower resolution.
+  const auto layer_bytes = [](int texels) {
+    return 2 * gl::ImpostorAtlas::slot_bytes(texels) + size_t(texels) * size_t(texels) * 4;
+  };
+  const size_t budget = size_t(cache_->budget_bytes());
+  if (budget > 0 && layer_bytes(cfg_.max_texels) > budget) {
+    while (cfg_.max_texels > cfg_.min_texels && layer_bytes(cfg_.max_texels) > budget)
+      cfg_.max_texels /= 2;
+    cache_ = std::make_unique<impostor::Cache>(cfg_);
+  }
   const impostor::Cache& sizing = *cache_;
   GLint max_layers = 256;
   glGetIntegerv(GL_MAX_ARRAY_TEXTURE_LAYERS, &max_layers);
-  std::vector<gl::SizeClass> classes;
-  for (int c = 0; c < sizing.class_count(); ++c) {
-    const int texels = sizing.texels_of(c);
-    const auto fit = int(std::min<uint64_t>(uint64_t(max_layers),
-                                            sizing.budget_bytes() / gl::ImpostorAtlas::slot_bytes(texels)));
-    const int cap = std::max(1, fit);
-    classes.push_back({texels, std::min(cap, 8), cap});
-  }
-  if (!atlas_.init(classes, error)) return false;
+  // One array of the largest class's squares shared by every class; it grows on demand and
+  // never holds more than the cache's budget.
+  gl::AtlasConfig atlas_cfg;
+  for (int c = 0; c < sizing.class_count(); ++c) atlas_cfg.sizes.push_back(sizing.texels_of(c));
+  atlas_cfg.max_layers = max_layers;
+  atlas_cfg.max_bytes = size_t(sizing.budget_bytes());
+  if (!atlas_.init(atlas_cfg, error)) return false;
   const char* renderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
   const bool software = renderer && std::string(renderer).find("llvmpipe") != std::string::npos;
   use_queries_ = !software && epoxy_has_gl_extension("GL_ARB_timer_query");
@@ -176,10 +192,10 @@ void Engine::draw_planned(View& view, const std::vector<uint32_t>& visible, cons
       batch_storage_[model * size_t(max_lods) + size_t(lod)].push_back(inst);
     } else if (rep.kind == impostor::Kind::impostor) {
       const impostor::CacheEntry* e = cache.get(rep.entry);
-      const gl::BakedQuad* q = e ? device_->quad(e->slot) : nullptr;
-      if (!q) return;
-      quads_.push_back(gl::place_quad(*q, inst, forest_.models()[model].tree.bounds.height,
-                                      decode_slot(e->slot)));
+      const GlImpostorDevice::Entry* d = e ? device_->entry(e->slot) : nullptr;
+      if (!d) return;
+      quads_.push_back(gl::place_quad(d->quad, inst, forest_.models()[model].tree.bounds.height,
+                                      d->slot));
     }
   };
   for (const impostor::DrawItem& d : plan.draws) {

@@ -89,6 +89,7 @@ class Engine {
   const Forest& forest() const { return forest_; }
   const impostor::Config& config() const { return cfg_; }
   size_t atlas_bytes() const { return atlas_.bytes(); }
+  const gl::ImpostorAtlas& atlas() const { return atlas_; }
   const impostor::Cache& cache() const { return *cache_; }
   bool timer_queries() const { return use_queries_; }
 

@@ -15,20 +15,22 @@ constexpr const char* kQuadVertex = R"(#version 450 core
 layout(location = 0) in vec4 i_centre_tint;
 layout(location = 1) in vec4 i_right_alpha;
 layout(location = 2) in vec4 i_up_layer;
-layout(location = 3) in vec4 i_class;
-uniform mat4 u_view_proj;
+layout(location = 3) in vec4 i_region;  // texel rectangle in the layer: u0, v0, extent, max lod
 out vec2 v_uv;
 flat out float v_layer;
 flat out float v_tint;
 flat out float v_alpha;
+flat out vec4 v_region;
+uniform mat4 u_view_proj;
 const vec2 kCorner[4] = vec2[](vec2(-1, -1), vec2(1, -1), vec2(-1, 1), vec2(1, 1));
 void main() {
   vec2 c = kCorner[gl_VertexID];
   vec3 p = i_centre_tint.xyz + c.x * i_right_alpha.xyz + c.y * i_up_layer.xyz;
-  v_uv = c * 0.5 + 0.5;
+  v_uv = i_region.xy + (c * 0.5 + 0.5) * i_region.z;
   v_layer = i_up_layer.w;
   v_tint = i_centre_tint.w;
   v_alpha = i_right_alpha.w;
+  v_region = i_region;
   gl_Position = u_view_proj * vec4(p, 1.0);
 })";
 
@@ -37,13 +39,21 @@ in vec2 v_uv;
 flat in float v_layer;
 flat in float v_tint;
 flat in float v_alpha;
+flat in vec4 v_region;
 uniform sampler2DArray u_tex;
+uniform float u_layer_texels;
 out vec4 o_colour;
 )";
 
 constexpr const char* kQuadFragmentMain = R"(
 void main() {
-  vec4 c = texture(u_tex, vec3(v_uv, v_layer));  // premultiplied colour
+  // The slot's own mip chain ends at 4x4 (max lod); samples stay half a texel inside its
+  // rectangle at the level read, so neighbours in the atlas never bleed in.
+  vec2 q = textureQueryLod(u_tex, v_uv);
+  float level = min(floor(q.y + 0.5), v_region.w);
+  float half_texel = 0.5 * exp2(max(level, 0.0)) / u_layer_texels;
+  vec2 uv = clamp(v_uv, v_region.xy + half_texel, v_region.xy + v_region.z - half_texel);
+  vec4 c = textureLod(u_tex, vec3(uv, v_layer), max(level, 0.0));  // premultiplied colour
   // Screen-door transparency: keep the fragment with probability alpha (texel coverage times
   // the cross-fade weight). Averaged over pixels this preserves coverage like blending does,
   // but needs no sorting and writes depth.
@@ -51,8 +61,7 @@ void main() {
   // one half, like the rasterised geometry they replace; minified texels average partial
   // coverage, which the dither reproduces on average.
   float ign = screen_door_noise();
-  float lod = clamp(textureQueryLod(u_tex, v_uv).y, 0.0, 1.0);
-  float threshold = mix(0.5, ign, lod);
+  float threshold = mix(0.5, ign, clamp(q.y, 0.0, 1.0));
   if (v_alpha < 0.999) threshold = ign;  // cross-fades are dithered throughout
   if (c.a * v_alpha <= threshold) discard;
   o_colour = vec4(c.rgb / max(c.a, 1e-4) * v_tint, 1.0);
@@ -64,7 +73,8 @@ void main() {
   gl_Position = vec4(p * 2.0 - 1.0, 0.0, 1.0);
 })";
 
-// Box filter of premultiplied colour: the mean alpha equals the covered fraction.
+// Box filter of premultiplied colour: the mean alpha equals the covered fraction. The viewport
+// is the slot's rectangle at the level written, so texel (2p, 2p+1) below lies in the slot too.
 constexpr const char* kMipFragment = R"(#version 450 core
 uniform sampler2DArray u_src;
 uniform int u_layer;
@@ -99,6 +109,10 @@ GLuint make_array(int size, int layers) {
   return tex;
 }
 
+uint64_t block_key(int level, int layer, int x, int y) {
+  return uint64_t(level) << 56 | uint64_t(uint32_t(layer)) << 28 | uint64_t(x) << 14 | uint64_t(y);
+}
+
 glm::vec3 rotate_y(const glm::vec3& v, float c, float s) {
   return {c * v.x + s * v.z, v.y, -s * v.x + c * v.z};
 }
@@ -123,18 +137,21 @@ QuadDraw place_quad(const BakedQuad& q, const InstanceGPU& inst, float model_hei
 ImpostorAtlas::~ImpostorAtlas() { release(); }
 
 void ImpostorAtlas::release() {
-  if (!textures_.empty()) glDeleteTextures(GLsizei(textures_.size()), textures_.data());
-  if (!depth_.empty()) glDeleteRenderbuffers(GLsizei(depth_.size()), depth_.data());
+  if (texture_) glDeleteTextures(1, &texture_);
+  if (depth_) glDeleteRenderbuffers(1, &depth_);
   if (fbo_) glDeleteFramebuffers(1, &fbo_);
   if (quad_prog_) glDeleteProgram(quad_prog_);
   if (mip_prog_) glDeleteProgram(mip_prog_);
   if (quad_vao_) glDeleteVertexArrays(1, &quad_vao_);
   if (quad_buf_) glDeleteBuffers(1, &quad_buf_);
-  textures_.clear();
-  depth_.clear();
+  texture_ = depth_ = fbo_ = quad_prog_ = mip_prog_ = quad_vao_ = quad_buf_ = 0;
+  quad_cap_ = 0;
   free_.clear();
+  free_set_.clear();
   used_.clear();
-  fbo_ = quad_prog_ = mip_prog_ = quad_vao_ = quad_buf_ = 0;
+  layers_ = 0;
+  peak_bytes_ = 0;
+  grows_ = 0;
 }
 
 size_t ImpostorAtlas::slot_bytes(int size) {
@@ -143,35 +160,37 @@ size_t ImpostorAtlas::slot_bytes(int size) {
   return total;
 }
 
-size_t ImpostorAtlas::bytes() const {
-  size_t total = 0;
-  for (const SizeClass& c : classes_) total += slot_bytes(c.size) * size_t(c.layers);
-  return total;
+size_t ImpostorAtlas::bytes_for(int layers) const {
+  if (layers <= 0) return 0;
+  const int s = layer_size();
+  return slot_bytes(s) * size_t(layers) + size_t(s) * size_t(s) * 4;  // + the DEPTH24 bake target
 }
 
-bool ImpostorAtlas::init(const std::vector<SizeClass>& classes, std::string& error) {
+bool ImpostorAtlas::init(const AtlasConfig& config, std::string& error) {
   release();
-  if (classes.empty() || classes.size() > kMaxClasses) {
+  cfg_ = config;
+  const std::vector<int>& sizes = cfg_.sizes;
+  if (sizes.empty() || sizes.size() > kMaxClasses) {
     error = "impostor atlas: between 1 and 8 size classes";
     return false;
   }
-  classes_ = classes;
-  for (SizeClass& c : classes_) {
-    c.max_layers = std::max(c.max_layers, c.layers);
-    if (c.size < 8 || (c.size & (c.size - 1)) != 0 || c.layers < 1) {
-      error = "impostor atlas: sizes must be powers of two >= 8 with at least one layer";
+  for (size_t i = 0; i < sizes.size(); ++i) {
+    if (sizes[i] < 8 || (sizes[i] & (sizes[i] - 1)) != 0 || sizes[i] > 8192 ||
+        (i > 0 && sizes[i] != 2 * sizes[i - 1])) {
+      error = "impostor atlas: sizes must be consecutive powers of two from 8 to 8192";
       return false;
     }
-    textures_.push_back(make_array(c.size, c.layers));
-    std::vector<int> free_layers;
-    for (int l = c.layers - 1; l >= 0; --l) free_layers.push_back(l);
-    free_.push_back(std::move(free_layers));
-    used_.push_back(0);
-    GLuint rb = 0;
-    glCreateRenderbuffers(1, &rb);
-    glNamedRenderbufferStorage(rb, GL_DEPTH_COMPONENT24, c.size, c.size);
-    depth_.push_back(rb);
   }
+  cfg_.max_layers = std::max({cfg_.max_layers, cfg_.initial_layers, 1});
+  if (cfg_.max_bytes && bytes_for(cfg_.initial_layers) > cfg_.max_bytes) {
+    error = "impostor atlas: " + std::to_string(cfg_.initial_layers) + " initial layers need " +
+            std::to_string(bytes_for(cfg_.initial_layers) >> 10) + " KiB, over the cap of " +
+            std::to_string(cfg_.max_bytes >> 10) + " KiB";
+    return false;
+  }
+  free_.assign(sizes.size(), {});
+  used_.assign(sizes.size(), 0);
+  if (cfg_.initial_layers > 0) resize(cfg_.initial_layers);
   glCreateFramebuffers(1, &fbo_);
   const std::string quad_fragment = std::string(kQuadFragment) + kScreenDoorGlsl + kQuadFragmentMain;
   quad_prog_ = build_program(kQuadVertex, quad_fragment.c_str(), error);
@@ -192,42 +211,115 @@ bool ImpostorAtlas::init(const std::vector<SizeClass>& classes, std::string& err
   return true;
 }
 
+// --- the buddy allocator: a free block of class k is a square of sizes[k] texels, aligned to
+// its size; four free siblings merge into their parent. free_set_ is the truth, the per-class
+// vectors are stacks that may hold stale keys (skipped when popped).
+
+void ImpostorAtlas::push_free(int k, int layer, int x, int y) {
+  free_set_.insert(block_key(k, layer, x, y));
+  free_[size_t(k)].push_back({layer, x, y});
+}
+
+bool ImpostorAtlas::pop_free(int k, Block& out) {
+  auto& stack = free_[size_t(k)];
+  while (!stack.empty()) {
+    const Block b = stack.back();
+    stack.pop_back();
+    if (free_set_.erase(block_key(k, b.layer, b.x, b.y))) {
+      out = b;
+      return true;
+    }
+  }
+  return false;
+}
+
+bool ImpostorAtlas::has_free(int k) const {
+  for (const Block& b : free_[size_t(k)])
+    if (free_set_.count(block_key(k, b.layer, b.x, b.y))) return true;
+  return false;
+}
+
+bool ImpostorAtlas::has_room(int size_class) const {
+  if (size_class < 0 || size_class >= class_count()) return false;
+  for (int k = size_class; k < class_count(); ++k)
+    if (has_free(k)) return true;
+  return layers_ < cfg_.max_layers && (!cfg_.max_bytes || bytes_for(layers_ + 1) <= cfg_.max_bytes);
+}
+
 Slot ImpostorAtlas::allocate(int size_class) {
-  if (size_class < 0 || size_class >= int(classes_.size())) return {};
-  auto& pool = free_[size_t(size_class)];
-  if (pool.empty() && !grow(size_class)) return {};
-  const int layer = pool.back();
-  pool.pop_back();
+  if (size_class < 0 || size_class >= class_count()) return {};
+  const int top = class_count() - 1;
+  Block b;
+  int k = size_class;
+  while (k <= top && !pop_free(k, b)) ++k;
+  if (k > top) {
+    if (!grow() || !pop_free(top, b)) return {};
+    k = top;
+  }
+  while (k > size_class) {  // split: keep the first quarter, free the other three
+    --k;
+    const int s = size_of(k);
+    push_free(k, b.layer, b.x + s, b.y + s);
+    push_free(k, b.layer, b.x, b.y + s);
+    push_free(k, b.layer, b.x + s, b.y);
+  }
   ++used_[size_t(size_class)];
-  return {size_class, layer};
+  return {size_class, b.layer, b.x, b.y};
 }
 
 void ImpostorAtlas::free(Slot slot) {
-  if (!slot.valid() || slot.size_class >= int(classes_.size())) return;
-  free_[size_t(slot.size_class)].push_back(slot.layer);
+  if (!slot.valid() || slot.size_class >= class_count() || slot.layer >= layers_) return;
   --used_[size_t(slot.size_class)];
+  int k = slot.size_class, x = slot.x, y = slot.y;
+  const int top = class_count() - 1;
+  while (k < top) {
+    const int s = size_of(k), parent = size_of(k + 1);
+    const int px = x & ~(parent - 1), py = y & ~(parent - 1);
+    bool siblings_free = true;
+    for (int i = 0; i < 4 && siblings_free; ++i) {
+      const int sx = px + (i & 1) * s, sy = py + (i >> 1) * s;
+      if (sx == x && sy == y) continue;
+      siblings_free = free_set_.count(block_key(k, slot.layer, sx, sy)) != 0;
+    }
+    if (!siblings_free) break;
+    for (int i = 0; i < 4; ++i)  // their stack entries go stale
+      free_set_.erase(block_key(k, slot.layer, px + (i & 1) * s, py + (i >> 1) * s));
+    x = px, y = py, ++k;
+  }
+  push_free(k, slot.layer, x, y);
 }
 
 int ImpostorAtlas::used(int size_class) const {
-  return size_class >= 0 && size_class < int(used_.size()) ? used_[size_t(size_class)] : 0;
+  return size_class >= 0 && size_class < class_count() ? used_[size_t(size_class)] : 0;
 }
 
-// Doubles a class's array (bounded by max_layers), copying every level of every layer.
-bool ImpostorAtlas::grow(int size_class) {
-  SizeClass& c = classes_[size_t(size_class)];
-  if (c.layers >= c.max_layers) return false;
-  const int layers = std::min(c.max_layers, c.layers * 2);
-  const GLuint bigger = make_array(c.size, layers);
-  for (int level = 0; level < mip_levels(c.size); ++level) {
-    const int s = c.size >> level;
-    glCopyImageSubData(textures_[size_t(size_class)], GL_TEXTURE_2D_ARRAY, level, 0, 0, 0, bigger,
-                       GL_TEXTURE_2D_ARRAY, level, 0, 0, 0, s, s, c.layers);
-  }
-  glDeleteTextures(1, &textures_[size_t(size_class)]);
-  textures_[size_t(size_class)] = bigger;
-  for (int l = layers - 1; l >= c.layers; --l) free_[size_t(size_class)].push_back(l);
-  c.layers = layers;
+// Doubles the array (at least 2 layers, at most max_layers and what fits under the byte cap).
+bool ImpostorAtlas::grow() {
+  int layers = std::min(cfg_.max_layers, std::max(2, layers_ * 2));
+  while (layers > layers_ && cfg_.max_bytes && bytes_for(layers) > cfg_.max_bytes) --layers;
+  if (layers <= layers_) return false;
+  resize(layers);
+  ++grows_;
   return true;
+}
+
+void ImpostorAtlas::resize(int layers) {
+  const int s = layer_size();
+  const GLuint next = make_array(s, layers);
+  if (texture_) {
+    for (int level = 0; level < mip_levels(s); ++level)
+      glCopyImageSubData(texture_, GL_TEXTURE_2D_ARRAY, level, 0, 0, 0, next, GL_TEXTURE_2D_ARRAY,
+                         level, 0, 0, 0, s >> level, s >> level, layers_);
+    glDeleteTextures(1, &texture_);
+  }
+  texture_ = next;
+  if (!depth_) {
+    glCreateRenderbuffers(1, &depth_);
+    glNamedRenderbufferStorage(depth_, GL_DEPTH_COMPONENT24, s, s);
+  }
+  for (int l = layers - 1; l >= layers_; --l) push_free(class_count() - 1, l, 0, 0);
+  layers_ = layers;
+  peak_bytes_ = std::max(peak_bytes_, bytes());
 }
 
 BakedQuad ImpostorAtlas::bake(ForestRenderer& renderer, const GpuMesh& mesh, const BakeInput& in,
@@ -269,7 +361,7 @@ BakedQuad ImpostorAtlas::bake(ForestRenderer& renderer, const GpuMesh& mesh, con
         extend(centre + glm::vec3(ring * std::cos(a), yy, ring * std::sin(a)));
     }
   }
-  const int size = classes_[size_t(slot.size_class)].size;
+  const int size = size_of(slot.size_class);
   // One empty texel on every side (against bleeding) plus 2 % for hull points between the
   // support directions.
   const float pad = 1.02f * float(size) / float(size - 2);
@@ -279,11 +371,9 @@ BakedQuad ImpostorAtlas::bake(ForestRenderer& renderer, const GpuMesh& mesh, con
   const float n = std::max(z_near * 0.9f, 1e-3f), f = std::max(z_far * 1.1f, n * 2.0f);
   const glm::mat4 proj = glm::frustum((cx - hx) * n, (cx + hx) * n, (cy - hy) * n, (cy + hy) * n, n, f);
 
-  glNamedFramebufferTextureLayer(fbo_, GL_COLOR_ATTACHMENT0, textures_[size_t(slot.size_class)], 0,
-                                 slot.layer);
-  glNamedFramebufferRenderbuffer(fbo_, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER,
-                                 depth_[size_t(slot.size_class)]);
-  renderer.begin_target(fbo_, size, size, view, proj, /*transparent=*/true);
+  glNamedFramebufferTextureLayer(fbo_, GL_COLOR_ATTACHMENT0, texture_, 0, slot.layer);
+  glNamedFramebufferRenderbuffer(fbo_, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth_);
+  renderer.begin_target(fbo_, size, size, view, proj, /*transparent=*/true, slot.x, slot.y);
   InstanceGPU opaque = inst;
   opaque.tint = 1.0f;  // tint is applied when the quad is drawn, per instance
   opaque.alpha = 1.0f;
@@ -305,13 +395,12 @@ BakedQuad ImpostorAtlas::bake(ForestRenderer& renderer, const GpuMesh& mesh, con
 }
 
 void ImpostorAtlas::build_mips(Slot slot) {
-  const GLuint tex = textures_[size_t(slot.size_class)];
-  const int size = classes_[size_t(slot.size_class)].size;
+  const int size = size_of(slot.size_class);
   const int levels = mip_levels(size);
   glDisable(GL_DEPTH_TEST);
   glDisable(GL_BLEND);
   glUseProgram(mip_prog_);
-  glBindTextureUnit(0, tex);
+  glBindTextureUnit(0, texture_);
   glUniform1i(glGetUniformLocation(mip_prog_, "u_src"), 0);
   glUniform1i(glGetUniformLocation(mip_prog_, "u_layer"), slot.layer);
   glNamedFramebufferRenderbuffer(fbo_, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, 0);
@@ -319,35 +408,37 @@ void ImpostorAtlas::build_mips(Slot slot) {
   glBindVertexArray(quad_vao_);
   for (int level = 1; level < levels; ++level) {
     // Sample only level-1 while writing `level`: no feedback loop.
-    glTextureParameteri(tex, GL_TEXTURE_BASE_LEVEL, level - 1);
-    glTextureParameteri(tex, GL_TEXTURE_MAX_LEVEL, level - 1);
-    glNamedFramebufferTextureLayer(fbo_, GL_COLOR_ATTACHMENT0, tex, level, slot.layer);
-    glViewport(0, 0, size >> level, size >> level);
+    glTextureParameteri(texture_, GL_TEXTURE_BASE_LEVEL, level - 1);
+    glTextureParameteri(texture_, GL_TEXTURE_MAX_LEVEL, level - 1);
+    glNamedFramebufferTextureLayer(fbo_, GL_COLOR_ATTACHMENT0, texture_, level, slot.layer);
+    glViewport(slot.x >> level, slot.y >> level, size >> level, size >> level);
     glUniform1i(glGetUniformLocation(mip_prog_, "u_level"), level - 1);
     glDrawArrays(GL_TRIANGLES, 0, 3);
   }
-  glTextureParameteri(tex, GL_TEXTURE_BASE_LEVEL, 0);
-  glTextureParameteri(tex, GL_TEXTURE_MAX_LEVEL, levels - 1);
+  glTextureParameteri(texture_, GL_TEXTURE_BASE_LEVEL, 0);
+  glTextureParameteri(texture_, GL_TEXTURE_MAX_LEVEL, mip_levels(layer_size()) - 1);
   glEnable(GL_DEPTH_TEST);
 }
 
 void ImpostorAtlas::draw(std::span<QuadDraw> quads, const glm::mat4& view_proj,
                          const glm::vec3& eye) {
-  if (quads.empty()) return;
-  // Grouped by size class (one texture array bound per draw), front to back inside a class.
-  // Order between quads does not matter otherwise: they are depth-tested and write depth.
+  if (quads.empty() || !texture_) return;
+  // One array for every size: one draw, front to back so the depth test rejects hidden quads'
+  // fragments early.
   std::sort(quads.begin(), quads.end(), [&](const QuadDraw& a, const QuadDraw& b) {
-    if (a.slot.size_class != b.slot.size_class) return a.slot.size_class < b.slot.size_class;
     const glm::vec3 da = a.centre - eye, db = b.centre - eye;
     return glm::dot(da, da) < glm::dot(db, db);
   });
+  const float inv = 1.0f / float(layer_size());
   std::vector<glm::vec4> data;
   data.reserve(quads.size() * 4);
   for (const QuadDraw& q : quads) {
+    const int size = size_of(q.slot.size_class);
     data.emplace_back(q.centre, q.tint);
     data.emplace_back(q.right, q.alpha);
     data.emplace_back(q.up, float(q.slot.layer));
-    data.emplace_back(0, 0, 0, 0);
+    data.emplace_back(float(q.slot.x) * inv, float(q.slot.y) * inv, float(size) * inv,
+                      float(mip_levels(size) - 1));
   }
   const size_t bytes = data.size() * sizeof(glm::vec4);
   if (bytes > quad_cap_) {
@@ -363,29 +454,23 @@ void ImpostorAtlas::draw(std::span<QuadDraw> quads, const glm::mat4& view_proj,
   glUniformMatrix4fv(glGetUniformLocation(quad_prog_, "u_view_proj"), 1, GL_FALSE,
                      glm::value_ptr(view_proj));
   glUniform1i(glGetUniformLocation(quad_prog_, "u_tex"), 0);
+  glUniform1f(glGetUniformLocation(quad_prog_, "u_layer_texels"), float(layer_size()));
   glEnable(GL_DEPTH_TEST);
   glDepthFunc(GL_LESS);
   glDepthMask(GL_TRUE);
   glDisable(GL_CULL_FACE);
   glDisable(GL_BLEND);
   glBindVertexArray(quad_vao_);
-  size_t first = 0;
-  while (first < quads.size()) {
-    const int cls = quads[first].slot.size_class;
-    size_t end = first;
-    while (end < quads.size() && quads[end].slot.size_class == cls) ++end;
-    glBindTextureUnit(0, textures_[size_t(cls)]);
-    glDrawArraysInstancedBaseInstance(GL_TRIANGLE_STRIP, 0, 4, GLsizei(end - first), GLuint(first));
-    first = end;
-  }
+  glBindTextureUnit(0, texture_);
+  glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, GLsizei(quads.size()));
   glBindVertexArray(0);
 }
 
 void ImpostorAtlas::read_slot(Slot slot, std::vector<uint8_t>& rgba) const {
-  const int size = classes_[size_t(slot.size_class)].size;
+  const int size = size_of(slot.size_class);
   rgba.resize(size_t(size) * size * 4);
-  glGetTextureSubImage(textures_[size_t(slot.size_class)], 0, 0, 0, slot.layer, size, size, 1,
-                       GL_RGBA, GL_UNSIGNED_BYTE, GLsizei(rgba.size()), rgba.data());
+  glGetTextureSubImage(texture_, 0, slot.x, slot.y, slot.layer, size, size, 1, GL_RGBA,
+                       GL_UNSIGNED_BYTE, GLsizei(rgba.size()), rgba.data());
 }
 
 }  // namespace canopy::gl

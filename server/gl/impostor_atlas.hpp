@@ -1,21 +1,27 @@
 // canopy::gl::ImpostorAtlas — impostor textures: bake, mipmap, draw.
 //
 // PURPOSE
-//   Texture memory for impostors as one GL_TEXTURE_2D_ARRAY per size class (e.g. 32..256 px
-//   squares): a slot is (class, layer), never one texture per impostor (thesis 8.5). Baking aims a
-//   camera from the viewer at the tree's bounding cylinder with a frustum fitted tightly to the
-//   cylinder's projected extent (one empty texel of padding on every side against bleeding),
-//   renders with the true-geometry shader into the slot, then builds the slot's mip chain by
-//   averaging premultiplied colour (mean alpha = covered fraction, so coverage survives
-//   minification). Drawing blends premultiplied quads back to front over the opaque scene.
+//   Texture memory for impostors as ONE GL_TEXTURE_2D_ARRAY whose layers are the largest size
+//   class (e.g. 512 px squares), shared by every size class through a buddy allocator: a slot
+//   is a square (class, layer, x, y) aligned to its size; a free layer splits into four, four
+//   free siblings merge back. Never one texture per impostor (thesis 8.5), and never memory
+//   moved between classes. Baking aims a camera from the viewer at the tree's bounding cylinder
+//   with a frustum fitted tightly to its projected extent (one empty texel of padding on every
+//   side), renders with the true-geometry shader into the slot's rectangle, then builds the
+//   slot's own mip chain (down to 4x4) by averaging premultiplied colour (mean alpha = covered
+//   fraction, so coverage survives minification). Drawing is one instanced call, front to back,
+//   alpha-tested with screen-door dither; samples are clamped inside the slot (no bleeding).
+//   MEMORY: bytes() is everything held (array with mips, bake depth buffer). The array grows by
+//   doubling while it fits under max_bytes and never exceeds it.
 // USAGE
-//   ImpostorAtlas atlas; atlas.init({{64, 16, 512}, {128, 16, 256}, {256, 8, 64}}, err);
-//   Slot s = atlas.allocate(1);                                   // {-1,-1} when full
+//   ImpostorAtlas atlas; atlas.init({{32, 64, 128, 256, 512}, 0, 2048, 64 << 20}, err);
+//   if (!atlas.has_room(2)) ...                                   // allocate(2) would fail
+//   Slot s = atlas.allocate(2);                                   // invalid Slot when full
 //   BakedQuad q = atlas.bake(renderer, mesh, bake_input, s);      // q is in MODEL space
-//   atlas.draw(quads, view_proj);                                  // after the opaque pass
+//   atlas.draw(quads, view_proj, eye);                            // after the opaque pass
 // DOES NOT
 //   Decide which slot holds what or when to re-bake (that is the impostor policy's cache and
-//   planner), or evict anything. Layers are handed out by index; the caller tracks their use.
+//   planner), or evict anything. Slots are handed out by position; the caller tracks their use.
 // THREADING
 //   Render thread only.
 #pragma once
@@ -23,6 +29,8 @@
 #include <epoxy/gl.h>
 
 #include <glm/glm.hpp>
+#include <cstdint>
+#include <unordered_set>
 #include <span>
 #include <string>
 #include <vector>
@@ -32,15 +40,18 @@
 
 namespace canopy::gl {
 
-struct SizeClass {
-  int size = 0;        // texels per side (power of two)
-  int layers = 0;      // slots allocated up front
-  int max_layers = 0;  // the array grows (doubling, contents copied) up to this; 0 = layers
+struct AtlasConfig {
+  std::vector<int> sizes;  // slot edge per size class: consecutive powers of two, ascending;
+                           // the largest is the layer size
+  int initial_layers = 0;  // layers created by init (0: on first allocation)
+  int max_layers = 0;      // growth limit (e.g. GL_MAX_ARRAY_TEXTURE_LAYERS)
+  size_t max_bytes = 0;    // cap on bytes() (0 = none); the initial layers must fit under it
 };
 
 struct Slot {
   int size_class = -1;
   int layer = -1;
+  int x = 0, y = 0;  // texel offset of the slot's square in its layer
   bool valid() const { return size_class >= 0 && layer >= 0; }
 };
 
@@ -84,35 +95,58 @@ class ImpostorAtlas {
   ImpostorAtlas& operator=(const ImpostorAtlas&) = delete;
   ~ImpostorAtlas();
 
-  bool init(const std::vector<SizeClass>& classes, std::string& error);
-  const std::vector<SizeClass>& classes() const { return classes_; }
-  size_t bytes() const;                   // texture memory held, mips included
-  // A free layer of `size_class` (growing its array when allowed); invalid Slot when full.
+  // `max_bytes` caps bytes() (0 = no cap); the initial layers must fit under it.
+  bool init(const AtlasConfig& config, std::string& error);
+  int class_count() const { return int(cfg_.sizes.size()); }
+  int size_of(int size_class) const { return cfg_.sizes[size_t(size_class)]; }
+  int layer_size() const { return cfg_.sizes.back(); }
+  int layers() const { return layers_; }
+  size_t bytes() const { return bytes_for(layers_); }  // GPU memory held
+  size_t max_bytes() const { return cfg_.max_bytes; }
+  size_t peak_bytes() const { return peak_bytes_; }
+  uint64_t grows() const { return grows_; }  // times the array was reallocated (contents copied)
+
+  // A free square of `size_class` (splitting a larger one, or growing the array under the cap);
+  // invalid Slot when there is none.
   Slot allocate(int size_class);
+  // allocate() would succeed.
+  bool has_room(int size_class) const;
   void free(Slot slot);
   int used(int size_class) const;
-  static size_t slot_bytes(int size);     // one slot's memory, mips included
+  static size_t slot_bytes(int size);  // one square's memory, its mips (to 4x4) included
 
   BakedQuad bake(ForestRenderer& renderer, const GpuMesh& mesh, const BakeInput& in, Slot slot);
-  // Sorts by distance to `eye` (far first) and draws blended quads; depth test on, no writes.
+  // Groups by class, front to back to `eye` inside a class; screen-door alpha, depth written.
   void draw(std::span<QuadDraw> quads, const glm::mat4& view_proj, const glm::vec3& eye);
   // Copies one slot's level 0 out (tests, debugging).
   void read_slot(Slot slot, std::vector<uint8_t>& rgba) const;
 
  private:
+  struct Block {
+    int layer = 0, x = 0, y = 0;
+  };
   void build_mips(Slot slot);
-  bool grow(int size_class);
+  bool grow();
+  void resize(int layers);  // keeps (copies) every existing layer, every level
+  size_t bytes_for(int layers) const;
+  void push_free(int size_class, int layer, int x, int y);
+  bool pop_free(int size_class, Block& out);
+  bool has_free(int size_class) const;
   void release();
 
-  std::vector<std::vector<int>> free_;  // free layers per class
+  AtlasConfig cfg_;
+  int layers_ = 0;
+  std::vector<std::vector<Block>> free_;   // per class: stack of free squares (may be stale)
+  std::unordered_set<uint64_t> free_set_;  // the free squares, by (class, layer, x, y)
   std::vector<int> used_;
-  std::vector<SizeClass> classes_;
-  std::vector<GLuint> textures_;  // one array texture per class
-  std::vector<GLuint> depth_;     // one depth renderbuffer per class (bake target)
+  GLuint texture_ = 0;  // the array
+  GLuint depth_ = 0;    // bake target depth, layer-sized
   GLuint fbo_ = 0;
   GLuint quad_prog_ = 0, mip_prog_ = 0;
   GLuint quad_vao_ = 0, quad_buf_ = 0;
   size_t quad_cap_ = 0;
+  size_t peak_bytes_ = 0;
+  uint64_t grows_ = 0;
 };
 
 }  // namespace canopy::gl

@@ -146,13 +146,16 @@ void ForestRenderer::begin(const Framebuffer& fb, const glm::mat4& view, const g
 }
 
 void ForestRenderer::begin_target(GLuint fbo, int width, int height, const glm::mat4& view,
-                                  const glm::mat4& proj, bool transparent) {
+                                  const glm::mat4& proj, bool transparent, int x, int y) {
   glBindFramebuffer(GL_FRAMEBUFFER, fbo);
-  glViewport(0, 0, width, height);
+  glViewport(x, y, width, height);
   if (transparent) glClearColor(0, 0, 0, 0);
   else glClearColor(kSkyColour.r, kSkyColour.g, kSkyColour.b, 1.0f);
   glDepthMask(GL_TRUE);
+  glEnable(GL_SCISSOR_TEST);  // the clear is limited to the rectangle; drawing by the viewport
+  glScissor(x, y, width, height);
   glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+  glDisable(GL_SCISSOR_TEST);
   glEnable(GL_DEPTH_TEST);
   glDepthFunc(GL_LESS);
   glDisable(GL_BLEND);

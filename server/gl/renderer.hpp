@@ -85,8 +85,10 @@ class ForestRenderer {
   // Binds fb, clears colour (sky, or transparent for impostor baking) and depth.
   void begin(const Framebuffer& fb, const glm::mat4& view, const glm::mat4& proj,
              bool transparent = false);
+  // Renders into the width x height rectangle at (x, y) of `fbo` (cleared; nothing outside it
+  // is touched).
   void begin_target(GLuint fbo, int width, int height, const glm::mat4& view,
-                    const glm::mat4& proj, bool transparent);
+                    const glm::mat4& proj, bool transparent = false, int x = 0, int y = 0);
   void draw_terrain(const GpuTerrain& terrain);
   // Uploads all batches' instances once, then two draws (wood, leaves) per batch.
   void draw_trees(std::span<const TreeBatch> batches);

@@ -315,13 +315,14 @@ void Cache::remove(Device& dev, std::uint32_t index) {
   free_.push_back(index);
 }
 
-bool Cache::evict_one(Device& dev) {
+bool Cache::evict_one(Device& dev, int only_class) {
   std::uint32_t victim = 0xFFFFFFFFu;
   float lowest = std::numeric_limits<float>::max();
   std::uint64_t oldest = std::numeric_limits<std::uint64_t>::max();
   for (std::uint32_t i = 0; i < slots_.size(); ++i) {
     const Slot& s = slots_[i];
     if (!s.live || s.protected_frame == frame_ + 1) continue;
+    if (only_class >= 0 && s.e.size_class != only_class) continue;
     const float u = usage_of(s);
     if (u < lowest || (u == lowest && s.e.baked_frame < oldest)) {
       lowest = u;
@@ -374,12 +375,17 @@ EntryId Cache::insert(Device& dev, const NewEntry& ne) {
     return kNoEntry;
   }
   const auto cap = static_cast<std::size_t>(cfg_.max_impostors);
+  const SlotSpec spec{cls, texels_of(cls), bytes_of(cls)};
+  // A device with no free slot of this class: replace the lowest-usage entry of the same class,
+  // whose slot it reuses at once (other classes' slots may be too small or not merge).
+  if (!dev.has_room(spec)) evict_one(dev, cls);
   while (used_ + bytes_of(cls) > budget_ || live_count_ >= cap) {
     if (!evict_one(dev)) break;  // cannot happen after feasible_class, but never loop forever
   }
-  const SlotSpec spec{cls, texels_of(cls), bytes_of(cls)};
   SlotHandle handle = dev.allocate(spec);
-  while (handle == kNoSlot && evict_one(dev)) handle = dev.allocate(spec);  // the device is full
+  // The device is full: free a slot of the same class first (the device reuses it at once),
+  // then any (a device that pools memory across classes may merge them into room).
+  while (handle == kNoSlot && (evict_one(dev, cls) || evict_one(dev))) handle = dev.allocate(spec);
   if (handle == kNoSlot || used_ + bytes_of(cls) > budget_ || live_count_ >= cap) {
     if (handle != kNoSlot) dev.release(handle);
     ++stats_.failed_inserts;

@@ -169,7 +169,7 @@ class Cache {
   ModelIndex& model_index(std::uint32_t model);
   [[nodiscard]] int feasible_class(int wanted, std::uint64_t evictable,
                                    std::size_t evictable_n) const;
-  bool evict_one(Device& dev);
+  bool evict_one(Device& dev, int only_class = -1);  // -1: any class
   void remove(Device& dev, std::uint32_t index);
   std::uint32_t take_index();
 

@@ -7,6 +7,9 @@
 //   bake(req, slot) render the impostor described by req into the slot: a camera at
 //                   req.eye_world aimed at req.target_world, frustum fitted to the bounding
 //                   cylinder (radius, height), model `model` at LOD `lod`, fixed light from above.
+// One optional query: has_room(spec) says whether allocate(spec) would succeed now; when it is
+// false the cache replaces an entry of the same class first, whose slot fits for certain
+// (default: always true).
 // The GL implementation belongs to the engine; RecordingDevice (recording_device.hpp) is the fake
 // used by the tests. Calls arrive in the order they must be executed, all from the planner's
 // thread. Does NOT: report timings (feed them to CostModel::observe_* instead).
@@ -51,6 +54,7 @@ class Device {
   virtual SlotHandle allocate(const SlotSpec& spec) = 0;
   virtual void release(SlotHandle slot) = 0;
   virtual void bake(const BakeRequest& request, SlotHandle slot) = 0;
+  [[nodiscard]] virtual bool has_room(const SlotSpec& /*spec*/) const { return true; }
 };
 
 }  // namespace canopy::impostor

@@ -4,6 +4,10 @@
 
 namespace canopy::impostor {
 
+bool RecordingDevice::has_room(const SlotSpec& /*spec*/) const {
+  return !report_room || slot_limit == 0 || live.size() < slot_limit;
+}
+
 SlotHandle RecordingDevice::allocate(const SlotSpec& spec) {
   if (slot_limit != 0 && live.size() >= slot_limit) return kNoSlot;
   const SlotHandle s = next_++;

@@ -27,6 +27,7 @@ class RecordingDevice final : public Device {
   SlotHandle allocate(const SlotSpec& spec) override;
   void release(SlotHandle slot) override;
   void bake(const BakeRequest& request, SlotHandle slot) override;
+  [[nodiscard]] bool has_room(const SlotSpec& spec) const override;
 
   [[nodiscard]] std::size_t count(Op op) const;
   [[nodiscard]] std::vector<BakeRequest> bakes() const;
@@ -35,6 +36,7 @@ class RecordingDevice final : public Device {
   std::vector<Call> calls;
   std::unordered_set<SlotHandle> live;
   std::size_t slot_limit = 0;      // allocate() fails once this many slots are live (0 = never)
+  bool report_room = false;        // has_room() tells the truth about slot_limit (else: true)
   bool keep_calls = true;          // false: count only (benchmarks)
   std::uint64_t bad_releases = 0;  // release of a slot that is not live
   std::uint64_t bad_bakes = 0;     // bake into a slot that is not live

@@ -190,10 +190,13 @@ void ServerMetrics::protocol_error() {
   ++protocol_errors_;
 }
 
-void ServerMetrics::cache(std::uint64_t bytes, std::uint64_t entries) {
+void ServerMetrics::cache(std::uint64_t bytes, std::uint64_t entries, std::uint64_t atlas_bytes,
+                          std::uint64_t budget_bytes) {
   std::lock_guard lock(mu_);
   cache_bytes_ = bytes;
   cache_entries_ = entries;
+  atlas_bytes_ = atlas_bytes;
+  budget_bytes_ = budget_bytes;
 }
 
 std::string ServerMetrics::prometheus(int sessions, int capacity) const {
@@ -213,6 +216,10 @@ std::string ServerMetrics::prometheus(int sessions, int capacity) const {
   counter(out, "canopy_bytes_sent_total", "Binary frame bytes written.", bytes_sent_);
   counter(out, "canopy_impostor_cache_bytes", "Impostor cache bytes, all views.", cache_bytes_, "gauge");
   counter(out, "canopy_impostor_cache_entries", "Impostor cache entries, all views.", cache_entries_, "gauge");
+  counter(out, "canopy_impostor_texture_bytes",
+          "GPU memory the impostor atlas holds (arrays, mips, bake depth).", atlas_bytes_, "gauge");
+  counter(out, "canopy_impostor_budget_bytes", "impostors.cache_mb in bytes; both totals stay within it.",
+          budget_bytes_, "gauge");
   frame_.write(out, "canopy_frame_seconds", "Server time per frame: render + readback + encode.");
   render_.write(out, "canopy_render_seconds", "Render + readback time per frame.");
   encode_.write(out, "canopy_encode_seconds", "JPEG encode time per frame.");

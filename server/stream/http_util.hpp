@@ -67,7 +67,10 @@ class ServerMetrics {
   void session_timed_out();                        // idle timeout (1008 idle_timeout)
   void nonfinite_camera();                         // render thread: a pose that would give NaN
   void protocol_error();
-  void cache(std::uint64_t bytes, std::uint64_t entries);  // impostor cache totals (render thread)
+  // Impostor cache totals (render thread): bytes the entries use, entries, and the GPU memory
+  // the texture atlas holds (arrays, mips, bake depth), all bounded by the budget.
+  void cache(std::uint64_t bytes, std::uint64_t entries, std::uint64_t atlas_bytes,
+             std::uint64_t budget_bytes);
   std::string prometheus(int sessions, int capacity) const;
 
  private:
@@ -75,7 +78,7 @@ class ServerMetrics {
   std::uint64_t frames_sent_ = 0, frames_dropped_ = 0, bytes_sent_ = 0;
   std::uint64_t sessions_total_ = 0, rejected_full_ = 0, rejected_auth_ = 0, protocol_errors_ = 0;
   std::uint64_t timed_out_ = 0, nonfinite_ = 0;
-  std::uint64_t cache_bytes_ = 0, cache_entries_ = 0;
+  std::uint64_t cache_bytes_ = 0, cache_entries_ = 0, atlas_bytes_ = 0, budget_bytes_ = 0;
   Histogram frame_, render_, encode_, latency_;
 };
 

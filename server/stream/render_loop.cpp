@@ -137,7 +137,7 @@ void RenderLoop::render_main() {
     }
     if (now >= next_cache_report) {
       const auto cs = eng->cache().stats();  // one cache, shared by every session's planner
-      metrics_.cache(cs.bytes, cs.entries);
+      metrics_.cache(cs.bytes, cs.entries, eng->atlas_bytes(), cs.budget_bytes);
       next_cache_report = now + 1'000'000;
     }
     if (!best) {

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <set>
+#include <tuple>
 
 #include "engine/engine.hpp"
 #include "engine/forest.hpp"
@@ -111,7 +113,7 @@ TEST_F(RenderGL, BakedImpostorMatchesTrueGeometryFromTheBakingViewpoint) {
   std::string err;
   ASSERT_TRUE(renderer.init(err)) << err;
   gl::ImpostorAtlas atlas;
-  ASSERT_TRUE(atlas.init({{256, 2, 2}}, err)) << err;
+  ASSERT_TRUE(atlas.init({{128, 256}, 1, 4, 0}, err)) << err;
   const treegen::Bounds b = forest_->models()[0].tree.bounds;
 
   const std::vector<glm::vec3>& hull = forest_->models()[0].hull;
@@ -136,7 +138,7 @@ TEST_F(RenderGL, BakedImpostorMatchesTrueGeometryFromTheBakingViewpoint) {
     image::Image truth;
     gl::Readback::read_now(fb, truth);
 
-    const gl::Slot slot = atlas.allocate(0);
+    const gl::Slot slot = atlas.allocate(1);  // a whole 256 layer
     ASSERT_TRUE(slot.valid());
     const gl::BakedQuad q =
         atlas.bake(renderer, gpu.mesh(0, 0),
@@ -171,6 +173,158 @@ TEST_F(RenderGL, BakedImpostorMatchesTrueGeometryFromTheBakingViewpoint) {
                 object, fit_hull ? "hull" : "cylinder", overlap, union_px, psnr);
    }
   }
+}
+
+// One array shared by every class through a buddy allocator, under a byte cap: squares split
+// and merge, positions are aligned to their size, and nothing is ever allocated over the cap.
+TEST_F(RenderGL, AtlasSharesOneArrayUnderItsByteCap) {
+  std::string err;
+  const size_t layer = gl::ImpostorAtlas::slot_bytes(256), depth = 256 * 256 * 4;
+  gl::ImpostorAtlas atlas;
+  ASSERT_TRUE(atlas.init({{64, 128, 256}, 0, 64, 2 * layer + depth}, err)) << err;
+  EXPECT_EQ(atlas.bytes(), 0u) << "the array is created on first use";
+  // 2 layers of 256: room for 32 squares of 64, or 8 of 128, or 2 of 256, or mixes.
+  std::vector<gl::Slot> small;
+  std::set<std::tuple<int, int, int>> seen;
+  for (int i = 0; i < 32; ++i) {
+    const gl::Slot s = atlas.allocate(0);
+    ASSERT_TRUE(s.valid()) << i;
+    EXPECT_EQ(s.x % 64, 0);
+    EXPECT_EQ(s.y % 64, 0);
+    EXPECT_LT(s.x, 256);
+    EXPECT_LT(s.y, 256);
+    EXPECT_TRUE(seen.insert({s.layer, s.x, s.y}).second) << "no square handed out twice";
+    small.push_back(s);
+    ASSERT_LE(atlas.bytes(), atlas.max_bytes());
+  }
+  EXPECT_EQ(atlas.layers(), 2);
+  EXPECT_FALSE(atlas.has_room(0));
+  EXPECT_FALSE(atlas.allocate(0).valid()) << "full under the cap";
+  EXPECT_FALSE(atlas.allocate(2).valid());
+  // Free one aligned 128 worth of 64s: a 128 fits, a 256 does not.
+  const gl::Slot first = small[0];
+  int freed = 0;
+  for (const gl::Slot& s : small) {
+    if (s.layer == first.layer && (s.x & ~127) == (first.x & ~127) && (s.y & ~127) == (first.y & ~127)) {
+      atlas.free(s);
+      ++freed;
+    }
+  }
+  ASSERT_EQ(freed, 4);
+  EXPECT_TRUE(atlas.has_room(1));
+  EXPECT_FALSE(atlas.has_room(2));
+  const gl::Slot mid = atlas.allocate(1);
+  ASSERT_TRUE(mid.valid());
+  EXPECT_EQ(mid.x, first.x & ~127);
+  EXPECT_EQ(mid.y, first.y & ~127);
+  // Free everything: the squares merge back into whole layers.
+  atlas.free(mid);
+  for (const gl::Slot& s : small)
+    if (!(s.layer == first.layer && (s.x & ~127) == (first.x & ~127) && (s.y & ~127) == (first.y & ~127)))
+      atlas.free(s);
+  const gl::Slot a = atlas.allocate(2), b = atlas.allocate(2);
+  EXPECT_TRUE(a.valid() && b.valid()) << "both layers whole again";
+  EXPECT_NE(a.layer, b.layer);
+  EXPECT_EQ(atlas.used(2), 2);
+  EXPECT_EQ(atlas.used(0), 0);
+  EXPECT_LE(atlas.peak_bytes(), atlas.max_bytes());
+  EXPECT_EQ(atlas.bytes(), 2 * layer + depth);
+}
+
+// A slot at an offset inside a shared layer, with baked neighbours on all four sides, draws
+// exactly as in a layer where it is alone (texel rectangle and mip chain), and baking it leaves
+// the neighbours' texels untouched (clear and viewport limited to the slot: without the scissor
+// this test fails). The shader's clamp of samples to the slot is a second guard; with one empty
+// texel of padding and nearest-mip sampling this view does not reach a neighbour without it.
+TEST_F(RenderGL, AtlasSlotsAtOffsetsAreIndependent) {
+  engine::GpuForest gpu(*forest_);
+  gl::ForestRenderer renderer;
+  std::string err;
+  ASSERT_TRUE(renderer.init(err)) << err;
+  const treegen::Bounds b = forest_->models()[0].tree.bounds;
+  const gl::InstanceGPU inst = gpu.instance(1);
+  const std::span<const glm::vec3> hull(forest_->models()[0].hull);
+  const glm::vec3 centre(inst.x, inst.y + 0.5f * b.height * inst.scale, inst.z);
+  scene::Camera cam;
+  const glm::vec3 eye = centre + glm::vec3(30.0f, 4.0f, 40.0f);  // far: minified, lower mips
+  cam.pos = eye;
+  const glm::vec3 dir = glm::normalize(centre - eye);
+  cam.yaw = scene::yaw_toward(dir);
+  cam.pitch = scene::pitch_toward(dir);
+  cam.fov = 40;
+  gl::Framebuffer fb(96, 96);
+  const glm::mat4 view = cam.view(), proj = cam.projection(1.0f, 0.1f, 500.0f);
+  auto render = [&](bool crowded) {
+    gl::ImpostorAtlas atlas;
+    EXPECT_TRUE(atlas.init({{64, 128, 256}, 1, 1, 0}, err)) << err;
+    std::vector<gl::Slot> slots;
+    for (int i = 0; i < 16; ++i) slots.push_back(atlas.allocate(0));
+    // The square at (64, 64) has neighbours in the layer on all four sides.
+    const auto it = std::find_if(slots.begin(), slots.end(),
+                                 [](const gl::Slot& s) { return s.x == 64 && s.y == 64; });
+    EXPECT_NE(it, slots.end());
+    const gl::Slot target = *it;
+    if (crowded) {  // fill the neighbours with other trees, fitted to the hull (edge to edge)
+      for (size_t i = 0; i < slots.size(); ++i) {
+        if (slots[i].x == 64 && slots[i].y == 64) continue;
+        const gl::InstanceGPU other = gpu.instance(uint32_t(i % 5));
+        const glm::vec3 oc(other.x, other.y + 0.5f * b.height * other.scale, other.z);
+        atlas.bake(renderer, gpu.mesh(0, 0), {oc + glm::vec3(6.0f, 2.0f, 8.0f), other, b.radius, b.height, hull},
+                   slots[i]);
+      }
+    }
+    std::vector<std::vector<uint8_t>> before(slots.size()), after(slots.size());
+    for (size_t i = 0; i < slots.size(); ++i) atlas.read_slot(slots[i], before[i]);
+    const gl::BakedQuad q = atlas.bake(renderer, gpu.mesh(0, 0), {eye, inst, b.radius, b.height, hull}, target);
+    for (size_t i = 0; i < slots.size(); ++i) {
+      atlas.read_slot(slots[i], after[i]);
+      if (slots[i].x == 64 && slots[i].y == 64) EXPECT_NE(before[i], after[i]) << "the target was baked";
+      else EXPECT_EQ(before[i], after[i]) << "neighbour at " << slots[i].x << "," << slots[i].y;
+    }
+    renderer.begin(fb, view, proj);
+    gl::QuadDraw d = gl::place_quad(q, inst, b.height, target);
+    atlas.draw(std::span<gl::QuadDraw>(&d, 1), proj * view, eye);
+    image::Image img;
+    gl::Readback::read_now(fb, img);
+    return img;
+  };
+  const image::Image alone = render(false), crowded = render(true);
+  size_t covered = 0;
+  for (bool c : coverage(alone)) covered += c;
+  EXPECT_GT(covered, 100u) << "the impostor is on screen";
+  EXPECT_EQ(alone.pixels, crowded.pixels);
+}
+
+// The engine's atlas is capped by impostors.cache_mb: flying through a forest with a budget far
+// below what the views would like, texture memory never exceeds it.
+TEST_F(RenderGL, EngineTextureMemoryStaysWithinCacheBudget) {
+  engine::Engine eng(*forest_);
+  std::string err;
+  impostor::Config cfg;
+  cfg.cache_mb = 1.5f;
+  ASSERT_TRUE(eng.init(cfg, err)) << err;
+  const size_t budget = size_t(eng.cache().budget_bytes());
+  ASSERT_GT(budget, 0u);
+  engine::View view = eng.make_view();
+  gl::Framebuffer fb(320, 240);
+  size_t peak = 0;
+  uint32_t bakes = 0;
+  scene::Camera cam = overview(*forest_);
+  for (int frame = 0; frame < 40; ++frame) {
+    cam.pos.z = 30.0f - 1.2f * float(frame);  // through the forest, trees near and far
+    cam.yaw = 8.0f * float(frame);
+    const engine::FrameStats s = eng.render(
+        view, {cam, engine::Mode::Impostor, 20.0f, 50.0 * frame, 50.0f}, fb);
+    bakes += s.bakes;
+    peak = std::max(peak, eng.atlas_bytes());
+    ASSERT_LE(eng.atlas_bytes(), budget) << "frame " << frame;
+    ASSERT_LE(eng.cache().stats().bytes, budget) << "frame " << frame;
+  }
+  EXPECT_GT(bakes, 10u);
+  EXPECT_GT(peak, budget / 4) << "the budget was actually used";
+  EXPECT_LT(eng.config().max_texels, 512) << "largest size class lowered to fit the budget";
+  std::printf("budget %zu KiB, atlas peak %zu KiB, %u bakes, largest impostor %d px\n", budget >> 10,
+              peak >> 10, bakes, eng.config().max_texels);
 }
 
 }  // namespace

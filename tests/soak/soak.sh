@@ -199,16 +199,20 @@ while :; do
   perr=$(metric "$m" canopy_protocol_errors_total)
   cache=$(metric "$m" canopy_impostor_cache_bytes)
   [ -n "$cache" ] && { [ -n "${cache_first:-}" ] || cache_first=$cache; cache_last=$cache; }
+  tex=$(metric "$m" canopy_impostor_texture_bytes)
+  budget=$(metric "$m" canopy_impostor_budget_bytes)
+  [ -n "$tex" ] && [ "${tex%.*}" -gt "${tex_max:-0}" ] && tex_max=${tex%.*}
+  [ -n "$budget" ] && tex_budget=${budget%.*}
   healthz=$(curl -s -o /dev/null --max-time 3 -w '%{http_code}' "$base/healthz" 2>/dev/null)
   rate=$(awk -v f="${frames:-0}" -v pf="$prev_frames" -v t="$t" -v pt="$prev_t" \
            'BEGIN { printf "%.2f", (t > pt ? (f - pf) / (t - pt) : 0) }')
   [ -n "$frames" ] && prev_frames=$frames
   prev_t=$t
   echo "$t,${rss:-},${hwm:-},$fds,${threads:-},${sessions:-},${frames:-},$rate,${dropped:-},${perr:-},${healthz:-000}" >>"$csv"
-  printf 'soak: t=%6ss rss=%7s kB (anon %s, file %s) hwm=%7s kB fds=%4s threads=%3s sessions=%2s fps=%7s sent=%8s dropped=%6s perr=%s healthz=%s cache=%s MB\n' \
+  mb() { awk -v c="${1:-}" 'BEGIN { if (c == "") print "?"; else printf "%.1f", c / 1048576 }'; }
+  printf 'soak: t=%6ss rss=%7s kB (anon %s, file %s) hwm=%7s kB fds=%4s threads=%3s sessions=%2s fps=%7s sent=%8s dropped=%6s perr=%s healthz=%s cache=%s MB textures=%s MB\n' \
     "$t" "${rss:-?}" "${anon:-?}" "${file:-?}" "${hwm:-?}" "$fds" "${threads:-?}" "${sessions:-?}" "$rate" "${frames:-?}" \
-    "${dropped:-?}" "${perr:-?}" "${healthz:-000}" \
-    "$(awk -v c="${cache:-}" 'BEGIN { if (c == "") print "?"; else printf "%.1f", c / 1048576 }')"
+    "${dropped:-?}" "${perr:-?}" "${healthz:-000}" "$(mb "${cache:-}")" "$(mb "${tex:-}")"
 done
 
 # --- end of the load run -------------------------------------------------------------------------
@@ -256,11 +260,13 @@ fi
 
 # --- verdicts ------------------------------------------------------------------------------------
 python3 - "$out" "$clients" "$capacity" "$duration" "$load_rc" "$server_rc" "${perr_end:-}" \
-  "${frames_end:-}" "$minutes" "$width" "$height" "$fps" "$interval" "${rss_idle:-}" "${cache_first:-}" "${cache_last:-}" <<'PY'
+  "${frames_end:-}" "$minutes" "$width" "$height" "$fps" "$interval" "${rss_idle:-}" "${cache_first:-}" "${cache_last:-}" \
+  "${tex_max:-}" "${tex_budget:-}" <<'PY'
 import csv, json, os, statistics, sys
 
 (out, clients, capacity, duration, load_rc, server_rc, perr_end, frames_end,
- minutes, width, height, fps, interval, rss_idle, cache_first, cache_last) = sys.argv[1:17]
+ minutes, width, height, fps, interval, rss_idle, cache_first, cache_last, tex_max,
+ tex_budget) = sys.argv[1:19]
 clients, capacity, duration = int(clients), int(capacity), float(duration)
 load_rc = int(load_rc) if load_rc else -1
 server_rc = int(server_rc) if server_rc else -1
@@ -320,6 +326,11 @@ check("/healthz 200 in every sample below capacity", rows and not bad_h and not 
       f"{len(below)} samples below capacity {capacity}" + (f", not 200: {bad_h}" if bad_h else "")
       + (f", /metrics unreadable at t={unread}" if unread else ""))
 check("canopy-server exited 0 after SIGTERM", server_rc == 0, f"rc {server_rc}")
+tmax, tbud = num(tex_max), num(tex_budget)
+check("impostor texture memory within impostors.cache_mb",
+      tmax is not None and tbud is not None and 0 < tmax <= tbud,
+      f"max {tmax / 1048576:.1f} MB of {tbud / 1048576:.1f} MB" if tmax and tbud else
+      f"canopy_impostor_texture_bytes {tex_max!r}, budget {tex_budget!r}")
 
 # Warm-up: the first 20 % of the run or the first 2 samples, whichever skips more.
 skip_t = [i for i, r in enumerate(rows) if r["t_s"] < 0.2 * duration]
@@ -363,6 +374,7 @@ else:
         # Informational (not a check): the impostor cache is bounded by its budget (cache_mb).
         "impostor_cache_bytes_first_sample": num(cache_first),
         "impostor_cache_bytes_last_sample": num(cache_last),
+        "impostor_texture_bytes_max": tmax, "impostor_budget_bytes": tbud,
     })
 
 ok = all(c["ok"] for c in checks)

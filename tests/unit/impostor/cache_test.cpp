@@ -152,6 +152,35 @@ TEST(ImpostorCache, DeviceOutOfSlotsEvictsAndRetries) {
   EXPECT_EQ(dev.bad_releases, 0u);
 }
 
+// Budget and device both full. A device that says it has no room for the class (it would have
+// to move memory between classes) gets the lowest-usage entry of that same class replaced, even
+// when another class holds an entry of lower usage; without the hint the budget rule evicts the
+// lowest usage overall.
+TEST(ImpostorCache, DeviceWithoutRoomReplacesAnEntryOfTheSameClass) {
+  for (bool report_room : {true, false}) {
+    RecordingDevice dev;
+    dev.slot_limit = 2;
+    dev.report_room = report_room;
+    Config c;
+    c.cache_mb = 45000.0f / 1048576.0f;  // one 32x32 and one 64x64, not one more 64x64
+    Cache cache(c);
+    const EntryId small = cache.insert(dev, entry(yawed(0), 0));
+    const EntryId big = cache.insert(dev, entry(yawed(90), 1));
+    ASSERT_NE(small, kNoEntry);
+    ASSERT_NE(big, kNoEntry);
+    cache.end_frame();
+    for (int i = 0; i < 3; ++i) cache.touch(big);  // the big one is used, the small one is not
+    cache.end_frame();
+    ASSERT_GT(cache.usage(big), cache.usage(small));
+    const EntryId next = cache.insert(dev, entry(yawed(180), 1));
+    ASSERT_NE(next, kNoEntry);
+    EXPECT_EQ(cache.valid(small), report_room) << "report_room " << report_room;
+    EXPECT_EQ(cache.valid(big), !report_room) << "report_room " << report_room;
+    EXPECT_EQ(dev.live.size(), 2u);
+    EXPECT_EQ(dev.bad_releases, 0u);
+  }
+}
+
 TEST(ImpostorCache, EntryCap) {
   RecordingDevice dev;
   Config c;

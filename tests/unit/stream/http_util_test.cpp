@@ -94,7 +94,7 @@ TEST(ServerMetrics, PrometheusTextCountsFrames) {
   m.frame_dropped();
   m.session_opened();
   m.session_rejected("server_full");
-  m.cache(4096, 12);
+  m.cache(4096, 12, 8192, 65536);
   const std::string t = m.prometheus(2, 8);
   EXPECT_NE(t.find("canopy_sessions 2\n"), std::string::npos);
   EXPECT_NE(t.find("canopy_sessions_capacity 8\n"), std::string::npos);
@@ -104,6 +104,8 @@ TEST(ServerMetrics, PrometheusTextCountsFrames) {
   EXPECT_NE(t.find("canopy_sessions_rejected_full_total 1\n"), std::string::npos);
   EXPECT_NE(t.find("canopy_impostor_cache_bytes 4096\n"), std::string::npos);
   EXPECT_NE(t.find("canopy_impostor_cache_entries 12\n"), std::string::npos);
+  EXPECT_NE(t.find("canopy_impostor_texture_bytes 8192\n"), std::string::npos);
+  EXPECT_NE(t.find("canopy_impostor_budget_bytes 65536\n"), std::string::npos);
   EXPECT_NE(t.find("canopy_encode_seconds_count 2\n"), std::string::npos);
 }
 
