@@ -113,6 +113,19 @@ bool Engine::init(const impostor::Config& cfg, std::string& error) {
   cfg_ = cfg.resolved();
   gpu_ = std::make_unique<GpuForest>(forest_);
   if (!renderer_.init(error)) return false;
+  const auto& terrain_spec = forest_.layout().spec.terrain;
+  if (terrain_spec && terrain_spec->shadows && gpu_->terrain()) {
+    // Every tree at its coarsest LOD, once: the light is fixed and the scene static.
+    std::vector<std::vector<gl::InstanceGPU>> per_model(gpu_->model_count());
+    for (uint32_t i = 0; i < forest_.instances().size(); ++i)
+      per_model[forest_.instances()[i].model].push_back(gpu_->instance(i));
+    std::vector<gl::TreeBatch> batches;
+    for (uint32_t m = 0; m < gpu_->model_count(); ++m)
+      batches.push_back({&gpu_->mesh(m, gpu_->lod_count(m) - 1), per_model[m]});
+    if (!renderer_.render_ground_shadow(*gpu_->terrain(), terrain_spec->size, batches,
+                                        kGroundShadowTexels, error))
+      return false;
+  }
   cache_ = std::make_unique<impostor::Cache>(cfg_);
   // The atlas's layers are squares of the largest size class; a budget too small for two of
   // them (plus the bake depth buffer) lowers the largest class until they fit, so a small

@@ -30,6 +30,9 @@ namespace canopy::engine {
 
 inline constexpr float kNearPlane = 0.1f;
 inline constexpr float kFarPlane = 5000.0f;
+// Tree shadows on the ground (scene terrain.shadows): texels per side of the coverage texture
+// over the whole terrain; 1024 over the default forest's 180 m is about 18 cm per texel.
+inline constexpr int kGroundShadowTexels = 1024;
 
 struct Model {
   std::string species;  // the scene's species name

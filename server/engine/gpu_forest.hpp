@@ -17,6 +17,7 @@ class GpuForest {
   int lod_count(uint32_t model) const { return int(meshes_[model].size()); }
   const gl::InstanceGPU& instance(uint32_t i) const { return instances_[i]; }
   const gl::GpuTerrain* terrain() const { return has_terrain_ ? &terrain_ : nullptr; }
+  gl::GpuTerrain* terrain() { return has_terrain_ ? &terrain_ : nullptr; }
   size_t model_count() const { return meshes_.size(); }
 
  private:

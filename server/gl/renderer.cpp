@@ -77,16 +77,27 @@ constexpr const char* kTerrainVertex = R"(#version 450 core
 layout(location = 0) in vec3 a_pos;
 layout(location = 1) in vec3 a_normal;
 uniform mat4 u_view_proj;
+uniform vec2 u_shadow_scale;  // 1 / metres covered by the shadow texture (0: none)
 out vec3 v_normal;
-void main() { v_normal = a_normal; gl_Position = u_view_proj * vec4(a_pos, 1.0); })";
+out vec2 v_shadow_uv;
+void main() {
+  v_normal = a_normal;
+  v_shadow_uv = a_pos.xz * u_shadow_scale + 0.5;
+  gl_Position = u_view_proj * vec4(a_pos, 1.0);
+})";
 
 constexpr const char* kTerrainFragment = R"(#version 450 core
 in vec3 v_normal;
+in vec2 v_shadow_uv;
+uniform sampler2D u_shadow;
+uniform int u_has_shadow;
 out vec4 o_colour;
 void main() {
   vec3 n = normalize(v_normal);
   vec3 ground = vec3(0.30, 0.27, 0.17);
-  o_colour = vec4(ground * (0.45 + 0.6 * max(n.y, 0.0)), 1.0);
+  // Under a crown the direct light (0.6 n.y) is blocked by the covered fraction; sky light stays.
+  float lit = u_has_shadow == 1 ? 1.0 - 0.85 * texture(u_shadow, v_shadow_uv).a : 1.0;
+  o_colour = vec4(ground * (0.45 + 0.6 * max(n.y, 0.0) * lit), 1.0);
 })";
 
 }  // namespace
@@ -114,6 +125,8 @@ GpuTerrain& GpuTerrain::operator=(GpuTerrain&& o) noexcept {
     std::swap(vbo_, o.vbo_);
     std::swap(ibo_, o.ibo_);
     std::swap(count_, o.count_);
+    std::swap(shadow_, o.shadow_);
+    std::swap(shadow_size_, o.shadow_size_);
   }
   return *this;
 }
@@ -122,7 +135,8 @@ void GpuTerrain::release() {
   if (vao_) glDeleteVertexArrays(1, &vao_);
   if (vbo_) glDeleteBuffers(1, &vbo_);
   if (ibo_) glDeleteBuffers(1, &ibo_);
-  vao_ = vbo_ = ibo_ = 0;
+  if (shadow_) glDeleteTextures(1, &shadow_);
+  vao_ = vbo_ = ibo_ = shadow_ = 0;
 }
 
 ForestRenderer::~ForestRenderer() {
@@ -168,6 +182,12 @@ void ForestRenderer::draw_terrain(const GpuTerrain& terrain) {
   glUseProgram(terrain_prog_);
   glUniformMatrix4fv(glGetUniformLocation(terrain_prog_, "u_view_proj"), 1, GL_FALSE,
                      glm::value_ptr(view_proj_));
+  const bool shadow = terrain.shadow() != 0;
+  const glm::vec2 scale = shadow ? 1.0f / terrain.shadow_size() : glm::vec2(0.0f);
+  glUniform2f(glGetUniformLocation(terrain_prog_, "u_shadow_scale"), scale.x, scale.y);
+  glUniform1i(glGetUniformLocation(terrain_prog_, "u_has_shadow"), shadow ? 1 : 0);
+  glUniform1i(glGetUniformLocation(terrain_prog_, "u_shadow"), 1);
+  if (shadow) glBindTextureUnit(1, terrain.shadow());
   glEnable(GL_CULL_FACE);
   glBindVertexArray(terrain.vao());
   glDrawElements(GL_TRIANGLES, terrain.count(), GL_UNSIGNED_INT, nullptr);
@@ -215,6 +235,56 @@ void ForestRenderer::draw_trees(std::span<const TreeBatch> batches) {
     base += GLuint(n);
   }
   glBindVertexArray(0);
+}
+
+bool ForestRenderer::render_ground_shadow(GpuTerrain& terrain, glm::vec2 size,
+                                          std::span<const TreeBatch> batches, int texels,
+                                          std::string& error) {
+  if (!(size.x > 0.0f && size.y > 0.0f) || texels < 16 || texels > 8192) {
+    error = "ground shadow: bad size or resolution";
+    return false;
+  }
+  if (terrain.shadow_) glDeleteTextures(1, &terrain.shadow_);
+  int levels = 1;
+  while ((texels >> levels) > 0) ++levels;
+  glCreateTextures(GL_TEXTURE_2D, 1, &terrain.shadow_);
+  glTextureStorage2D(terrain.shadow_, levels, GL_RGBA8, texels, texels);
+  glTextureParameteri(terrain.shadow_, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
+  glTextureParameteri(terrain.shadow_, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  glTextureParameteri(terrain.shadow_, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+  glTextureParameteri(terrain.shadow_, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+  terrain.shadow_size_ = size;
+  GLuint fbo = 0;
+  glCreateFramebuffers(1, &fbo);
+  glNamedFramebufferTexture(fbo, GL_COLOR_ATTACHMENT0, terrain.shadow_, 0);
+  const bool complete = glCheckNamedFramebufferStatus(fbo, GL_FRAMEBUFFER) == GL_FRAMEBUFFER_COMPLETE;
+  if (complete) {
+    // World (x, z) -> texture (u, v) = (x / size.x + 0.5, z / size.y + 0.5); height -> depth 0
+    // (coverage only, no depth test).
+    glm::mat4 top(0.0f);
+    top[0][0] = 2.0f / size.x;  // clip x from world x
+    top[2][1] = 2.0f / size.y;  // clip y from world z
+    top[3][3] = 1.0f;
+    glBindFramebuffer(GL_FRAMEBUFFER, fbo);
+    glViewport(0, 0, texels, texels);
+    glClearColor(0, 0, 0, 0);
+    glClear(GL_COLOR_BUFFER_BIT);
+    glDisable(GL_DEPTH_TEST);
+    glDisable(GL_BLEND);
+    view_proj_ = top;
+    draw_trees(batches);
+    glEnable(GL_DEPTH_TEST);
+    glGenerateTextureMipmap(terrain.shadow_);
+  }
+  glBindFramebuffer(GL_FRAMEBUFFER, 0);
+  glDeleteFramebuffers(1, &fbo);
+  if (!complete || glGetError() != GL_NO_ERROR) {
+    glDeleteTextures(1, &terrain.shadow_);
+    terrain.shadow_ = 0;
+    error = "ground shadow: GL error while rendering the shadow texture";
+    return false;
+  }
+  return true;
 }
 
 }  // namespace canopy::gl

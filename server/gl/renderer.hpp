@@ -61,11 +61,16 @@ class GpuTerrain {
   ~GpuTerrain();
   GLuint vao() const { return vao_; }
   GLsizei count() const { return count_; }
+  GLuint shadow() const { return shadow_; }           // 0: no shadows
+  glm::vec2 shadow_size() const { return shadow_size_; }  // metres covered, centred on the origin
 
  private:
+  friend class ForestRenderer;
   void release();
   GLuint vao_ = 0, vbo_ = 0, ibo_ = 0;
   GLsizei count_ = 0;
+  GLuint shadow_ = 0;
+  glm::vec2 shadow_size_{0.0f};
 };
 
 // Shading constants shared by the tree shader and impostor baking (so both look the same).
@@ -90,6 +95,12 @@ class ForestRenderer {
   void begin_target(GLuint fbo, int width, int height, const glm::mat4& view,
                     const glm::mat4& proj, bool transparent = false, int x = 0, int y = 0);
   void draw_terrain(const GpuTerrain& terrain);
+  // Tree shadows on the ground under the fixed light from straight above: the batches seen
+  // orthographically from above, over `size` metres centred on the origin, into a
+  // texels x texels coverage texture (mipmapped, so the ground samples a soft shadow) that
+  // draw_terrain then darkens the ground with. Static scene, fixed light: done once.
+  bool render_ground_shadow(GpuTerrain& terrain, glm::vec2 size, std::span<const TreeBatch> batches,
+                            int texels, std::string& error);
   // Uploads all batches' instances once, then two draws (wood, leaves) per batch.
   void draw_trees(std::span<const TreeBatch> batches);
   size_t triangles_drawn() const { return triangles_; }

@@ -30,6 +30,8 @@ std::string_view to_string(ErrorCode code) {
       return "total_out_of_range";
     case ErrorCode::not_increasing:
       return "not_increasing";
+    case ErrorCode::needs_other_key:
+      return "needs_other_key";
     case ErrorCode::bad_path:
       return "bad_path";
   }

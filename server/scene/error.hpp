@@ -23,6 +23,7 @@ enum class ErrorCode {
   total_out_of_range,  // sum of counts over all species too large
   not_increasing,      // keyframe times not strictly increasing
   bad_path,            // camera path name/file not usable
+  needs_other_key,     // a key whose value needs another key's (e.g. shadows without draw)
 };
 
 // Stable identifier, e.g. "unknown_key".

@@ -27,7 +27,8 @@ constexpr double kMaxCoord = 1.0e6;
 
 bool read_terrain(Checker& c, const json& v, std::uint64_t scene_seed, TerrainSpec& t) {
   const std::string p = "terrain";
-  if (!c.object(v, p) || !c.known_keys(v, p, {"size", "relief", "seed", "draw"})) return false;
+  if (!c.object(v, p) || !c.known_keys(v, p, {"size", "relief", "seed", "draw", "shadows"}))
+    return false;
   const json* size = c.member(v, p, "size", true);
   const json* relief = c.member(v, p, "relief", true);
   if (!size || !relief) return false;
@@ -38,6 +39,12 @@ bool read_terrain(Checker& c, const json& v, std::uint64_t scene_seed, TerrainSp
     if (!c.integer(*s, key_path(p, "seed"), 0, UINT64_MAX, t.seed)) return false;
   if (const json* d = c.member(v, p, "draw", false))
     if (!c.boolean(*d, key_path(p, "draw"), t.draw)) return false;
+  if (const json* s = c.member(v, p, "shadows", false)) {
+    if (!c.boolean(*s, key_path(p, "shadows"), t.shadows)) return false;
+    if (t.shadows && !t.draw)
+      return c.fail(ErrorCode::needs_other_key, key_path(p, "shadows"),
+                    "needs \"draw\": true (shadows fall on the drawn ground)");
+  }
   return true;
 }
 

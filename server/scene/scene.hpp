@@ -19,7 +19,9 @@
 // SCENE FILE (every key other than these is an error)
 //   seed        unsigned integer, required
 //   terrain     optional {size:[x,z] m (0,100000], relief m [0,10000], seed (default: scene
-//               seed), draw (bool, default false: the ground only sets tree elevation)}
+//               seed), draw (bool, default false: the ground only sets tree elevation),
+//               shadows (bool, default false; needs draw: the trees' shadows on the ground
+//               under the fixed light from straight above, rendered once at start)}
 //   species     required non-empty list of {name (unique), preset (one of the caller's
 //               list), seed, count (1..200000), detail (default 1, (0,16]), lods (default 3,
 //               1..16), scale [min,max] (default [0.8,1.2]), min_spacing m (optional)}
@@ -58,6 +60,7 @@ struct TerrainSpec {
   float relief = 0.0f;   // metres (peak-to-peak bound, see terrain.hpp)
   std::uint64_t seed = 0;
   bool draw = false;  // false: ground only sets tree elevation (thesis test drive)
+  bool shadows = false;  // tree shadows on the drawn ground (needs draw)
 };
 
 struct SpeciesSpec {

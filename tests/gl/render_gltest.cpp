@@ -327,5 +327,78 @@ TEST_F(RenderGL, EngineTextureMemoryStaysWithinCacheBudget) {
               peak >> 10, bakes, eng.config().max_texels);
 }
 
+// Ground shadows: the coverage texture has each tree where it stands (world x, z -> u, v), and
+// the drawn ground under the trees is darker with shadows than without, elsewhere unchanged.
+TEST_F(RenderGL, GroundShadowsFallUnderTheTrees) {
+  engine::GpuForest gpu(*forest_);
+  ASSERT_NE(gpu.terrain(), nullptr);
+  gl::ForestRenderer renderer;
+  std::string err;
+  ASSERT_TRUE(renderer.init(err)) << err;
+  gl::GpuTerrain& terrain = *gpu.terrain();
+  const glm::vec2 size = forest_->layout().spec.terrain->size;
+  const int texels = 256;
+  for (uint32_t object : {0u, 2u}) {  // one tree at a time: its coverage centroid
+    const gl::InstanceGPU inst = gpu.instance(object);
+    const gl::TreeBatch batch{&gpu.mesh(0, 0), std::span<const gl::InstanceGPU>(&inst, 1)};
+    ASSERT_TRUE(renderer.render_ground_shadow(terrain, size, std::span<const gl::TreeBatch>(&batch, 1),
+                                              texels, err)) << err;
+    std::vector<uint8_t> px(size_t(texels) * texels * 4);
+    glGetTextureImage(terrain.shadow(), 0, GL_RGBA, GL_UNSIGNED_BYTE, GLsizei(px.size()), px.data());
+    double sum = 0, su = 0, sv = 0;
+    for (int v = 0; v < texels; ++v)
+      for (int u = 0; u < texels; ++u) {
+        const double a = px[(size_t(v) * texels + size_t(u)) * 4 + 3] / 255.0;
+        sum += a, su += a * (u + 0.5), sv += a * (v + 0.5);
+      }
+    ASSERT_GT(sum, 50.0) << "the tree covers some ground";
+    const double x = (su / sum / texels - 0.5) * double(size.x), z = (sv / sum / texels - 0.5) * double(size.y);
+    const float r = forest_->models()[0].tree.bounds.radius * inst.scale;
+    EXPECT_NEAR(x, double(inst.x), 0.5 * double(r)) << "object " << object;
+    EXPECT_NEAR(z, double(inst.z), 0.5 * double(r)) << "object " << object;
+  }
+
+  // The whole forest, seen from beside a tree looking down at its foot: darker with shadows.
+  std::vector<gl::InstanceGPU> all;
+  for (uint32_t i = 0; i < forest_->instances().size(); ++i) all.push_back(gpu.instance(i));
+  const gl::TreeBatch forest_batch{&gpu.mesh(0, 0), all};
+  const gl::InstanceGPU t = gpu.instance(0);
+  scene::Camera cam;
+  cam.pos = glm::vec3(t.x + 5.0f, t.y + 2.0f, t.z + 5.0f);
+  const glm::vec3 dir = glm::normalize(glm::vec3(t.x, t.y, t.z) - cam.pos);
+  cam.yaw = scene::yaw_toward(dir);
+  cam.pitch = scene::pitch_toward(dir);
+  cam.fov = 60;
+  gl::Framebuffer fb(128, 96);
+  auto draw_ground = [&](const gl::GpuTerrain& ground) {
+    renderer.begin(fb, cam.view(), cam.projection(128.0f / 96.0f, 0.1f, 500.0f));
+    renderer.draw_terrain(ground);
+    image::Image img;
+    gl::Readback::read_now(fb, img);
+    return img;
+  };
+  const engine::GpuForest plain(*forest_);  // its terrain has no shadow texture
+  ASSERT_EQ(plain.terrain()->shadow(), 0u);
+  ASSERT_TRUE(renderer.render_ground_shadow(terrain, size, std::span<const gl::TreeBatch>(&forest_batch, 1),
+                                            texels, err)) << err;
+  const image::Image lit = draw_ground(*plain.terrain()), shaded = draw_ground(terrain);
+  const std::vector<bool> ground = coverage(lit);  // not sky
+  double sum_lit = 0, sum_shaded = 0;
+  size_t n = 0, darker = 0;
+  for (size_t i = 0; i < ground.size(); ++i) {
+    if (!ground[i]) continue;
+    const double a = lit.pixels[i * 4] + lit.pixels[i * 4 + 1] + lit.pixels[i * 4 + 2];
+    const double b = shaded.pixels[i * 4] + shaded.pixels[i * 4 + 1] + shaded.pixels[i * 4 + 2];
+    sum_lit += a, sum_shaded += b, ++n;
+    darker += b < 0.75 * a;
+    EXPECT_LE(b, a + 3.0) << "shadows never brighten the ground";
+  }
+  ASSERT_GT(n, ground.size() / 3) << "the view is mostly ground";
+  std::printf("ground under the tree: mean %.1f without shadows, %.1f with; %zu of %zu px darker by 25 %%+\n",
+              sum_lit / double(n), sum_shaded / double(n), darker, n);
+  EXPECT_LT(sum_shaded, 0.95 * sum_lit);
+  EXPECT_GT(darker, n / 20);
+}
+
 }  // namespace
 }  // namespace canopy

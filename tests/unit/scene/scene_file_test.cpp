@@ -54,6 +54,12 @@ const Case kCases[] = {
      ErrorCode::wrong_type, "terrain.size: expected an array of 2 numbers"},
     {"wrong_type_draw", R"({"seed":1,"terrain":{"size":[10,10],"relief":1,"draw":1},"species":[]})",
      ErrorCode::wrong_type, "terrain.draw: expected a boolean"},
+    {"wrong_type_shadows",
+     R"({"seed":1,"terrain":{"size":[10,10],"relief":1,"draw":true,"shadows":"yes"},"species":[]})",
+     ErrorCode::wrong_type, "terrain.shadows: expected a boolean"},
+    {"shadows_without_draw",
+     R"({"seed":1,"terrain":{"size":[10,10],"relief":1,"shadows":true},"species":[{"name":"a","preset":"conifer","seed":1,"count":3}]})",
+     ErrorCode::needs_other_key, "terrain.shadows: needs \"draw\": true"},
     {"wrong_type_impostors",
      R"({"seed":1,"species":[{"name":"a","preset":"conifer","seed":1,"count":3}],"impostors":[]})",
      ErrorCode::wrong_type, "impostors: expected an object"},
@@ -113,7 +119,8 @@ TEST(SceneFile, EveryErrorCodeOfTheSceneValidatorIsCovered) {
   for (ErrorCode code : {ErrorCode::io, ErrorCode::bad_json, ErrorCode::unknown_key,
                          ErrorCode::missing_key, ErrorCode::wrong_type, ErrorCode::out_of_range,
                          ErrorCode::not_finite, ErrorCode::empty_species, ErrorCode::duplicate_name,
-                         ErrorCode::unknown_preset, ErrorCode::total_out_of_range})
+                         ErrorCode::unknown_preset, ErrorCode::total_out_of_range,
+                         ErrorCode::needs_other_key})
     EXPECT_NE(std::find(seen.begin(), seen.end(), code), seen.end()) << cs::to_string(code);
 }
 
@@ -145,6 +152,7 @@ TEST(SceneFile, DefaultsAndValuesAreRead) {
   EXPECT_FLOAT_EQ(s.terrain->relief, 12.0f);
   EXPECT_EQ(s.terrain->seed, 7u);  // defaults to the scene seed
   EXPECT_FALSE(s.terrain->draw);
+  EXPECT_FALSE(s.terrain->shadows);
   ASSERT_EQ(s.species.size(), 2u);
   EXPECT_EQ(s.species[0].name, "oak");
   EXPECT_FLOAT_EQ(s.species[0].detail, 1.0f);
