@@ -159,7 +159,7 @@ int run(const Options& o) {
   double excluded_ms = 0, last_frame_ms = 0;  // time spent on references/saving: off the clock
   long long frames = 0;
   size_t true_objects = 0, impostor_objects = 0;
-  double sum_true = 0, sum_quads = 0, sum_tris = 0, sum_plan = 0, sum_bake = 0, sum_draw = 0, sum_bakes = 0, sum_critical = 0;
+  double sum_true = 0, sum_quads = 0, sum_tris = 0, sum_plan = 0, sum_bake = 0, sum_draw = 0, sum_bakes = 0, sum_critical = 0, sum_clusters = 0;
   const Clock::time_point start = Clock::now();
   for (;;) {
     const double t_s = o.fixed_dt > 0 ? double(frames) * o.fixed_dt
@@ -179,6 +179,7 @@ int run(const Options& o) {
     sum_draw += s.draw_ms;
     sum_bakes += s.bakes;
     sum_critical += s.critical;
+    sum_clusters += s.clusters;
     impostor_objects += s.impostors;
     if (readback.pending() == 2) readback.finish(frame_img);
     readback.start(fb);
@@ -245,7 +246,8 @@ int run(const Options& o) {
   j["triangles_per_second"] = total_s > 0 ? sum_tris / total_s : 0.0;
   j["breakdown_ms"] = {{"plan", sum_plan / nf}, {"bake", sum_bake / nf}, {"draw", sum_draw / nf},
                        {"draw_true", sum_true / nf}, {"draw_quads", sum_quads / nf},
-                       {"bakes_per_frame", sum_bakes / nf}, {"critical_per_frame", sum_critical / nf}};
+                       {"bakes_per_frame", sum_bakes / nf}, {"critical_per_frame", sum_critical / nf},
+                       {"cluster_impostors_per_frame", sum_clusters / nf}};
   auto or_null = [&](auto v) { return imp ? nlohmann::json(v) : nlohmann::json(nullptr); };
   j["impostors_displayed"] = or_null(m.impostors_displayed);
   j["failures"] = or_null(m.failures);

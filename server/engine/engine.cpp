@@ -68,6 +68,32 @@ class GlImpostorDevice final : public impostor::Device {
     auto it = entries_.find(h);
     if (it == entries_.end()) return;
     const GpuForest& gpu = *engine_.gpu_;
+    if (r.model >= gpu.model_count()) {  // a cluster impostor
+      const size_t c = r.model - gpu.model_count();
+      if (c >= engine_.clusters_.size()) return;
+      const Engine::ClusterObject& cl = engine_.clusters_[c];
+      std::vector<std::vector<gl::InstanceGPU>> per_model(gpu.model_count());
+      for (uint32_t i : cl.members) {
+        gl::InstanceGPU inst = gpu.instance(i);
+        inst.alpha = 1.0f;
+        per_model[engine_.forest_.instances()[i].model].push_back(inst);
+      }
+      std::vector<gl::TreeBatch> batches;
+      for (uint32_t m = 0; m < gpu.model_count(); ++m)
+        if (!per_model[m].empty()) batches.push_back({&gpu.mesh(m, gpu.lod_count(m) - 1), per_model[m]});
+      gl::BakeInput in;
+      in.eye = r.eye_world;
+      in.instance = cl.pseudo;
+      in.radius = cl.radius;
+      in.height = cl.height;
+      const double t0 = now_ms();
+      if (timer) timer->begin({kBake, r.model, 0, 1});
+      it->second.quad = engine_.atlas_.bake(engine_.renderer_, batches, in, it->second.slot);
+      if (timer) timer->end();
+      bake_cpu_ms += now_ms() - t0;
+      ++bakes;
+      return;
+    }
     const treegen::Bounds& b = engine_.forest_.models()[r.model].tree.bounds;
     const int lod = std::clamp(r.lod, 0, gpu.lod_count(r.model) - 1);
     gl::BakeInput in;
@@ -140,6 +166,7 @@ bool Engine::init(const impostor::Config& cfg, std::string& error) {
     cache_ = std::make_unique<impostor::Cache>(cfg_);
   }
   const impostor::Cache& sizing = *cache_;
+  if (cfg_.cluster_factor > 0) init_clusters();
   GLint max_layers = 256;
   glGetIntegerv(GL_MAX_ARRAY_TEXTURE_LAYERS, &max_layers);
   // One array of the largest class's squares shared by every class; it grows on demand and
@@ -161,6 +188,9 @@ View Engine::make_view() {
   v.planner_ = std::make_unique<impostor::Planner>(cfg_, *cache_);
   for (uint32_t m = 0; m < forest_.models().size(); ++m)
     v.planner_->set_lod_quality(m, forest_.models()[m].lod_quality);
+  for (size_t c = 0; c < clusters_.size(); ++c)  // one "LOD": the trees' coarsest
+    v.planner_->set_lod_quality(uint32_t(forest_.models().size() + c), {1.0f});
+  v.cluster_far_.assign(clusters_.size(), 0);
   v.metrics_ = std::make_unique<impostor::Metrics>(cfg_);
   v.timer_ = std::make_unique<gl::GpuTimer>(use_queries_);
   return v;
@@ -176,6 +206,64 @@ void Engine::collect_timings(View& view) {
       default: break;
     }
   });
+}
+
+void Engine::init_clusters() {
+  const scene::Clustering& k = forest_.layout().clusters;
+  const auto& cyl = forest_.cylinders();
+  clusters_.clear();
+  for (const scene::Cluster& c : k.clusters) {
+    ClusterObject o;
+    o.members = c.members;
+    o.sphere = c.sphere;
+    const glm::vec3 mid = c.box.centre();
+    float r = 0;
+    for (uint32_t i : c.members)
+      r = std::max(r, glm::length(glm::vec2(cyl[i].centre.x - mid.x, cyl[i].centre.z - mid.z)) + cyl[i].radius);
+    o.radius = std::max(r, 1e-3f);
+    o.height = std::max(c.box.max.y - c.box.min.y, 1e-3f);
+    o.centre = glm::vec3(mid.x, c.box.min.y + 0.5f * o.height, mid.z);
+    o.pseudo = {mid.x, c.box.min.y, mid.z, 1.0f, 1.0f, 0.0f, 1.0f, 1.0f};
+    clusters_.push_back(std::move(o));
+  }
+  cluster_seen_.assign(clusters_.size(), 0);
+}
+
+// The policy's objects for this frame: visible trees, except those of far clusters, which are
+// replaced by one object per cluster (hysteresis: far beyond f*r, near again below 0.8*f*r).
+void Engine::gather_objects(View& view, const glm::vec3& eye, FrameStats& s) {
+  objects_.clear();
+  const bool clustering = !clusters_.empty();
+  const uint32_t n_inst = uint32_t(forest_.instances().size());
+  const uint32_t n_models = uint32_t(forest_.models().size());
+  if (clustering) {
+    view.cluster_far_.resize(clusters_.size(), 0);
+    const float f = cfg_.cluster_factor;
+    for (size_t c = 0; c < clusters_.size(); ++c) {
+      const float d = glm::length(eye - clusters_[c].sphere.centre);
+      const float limit = (view.cluster_far_[c] ? 0.8f : 1.0f) * f * clusters_[c].sphere.radius;
+      view.cluster_far_[c] = d > limit ? 1 : 0;
+    }
+    std::fill(cluster_seen_.begin(), cluster_seen_.end(), 0);
+  }
+  const std::vector<uint32_t>& assignment = forest_.layout().clusters.assignment;
+  for (uint32_t i : visible_) {
+    if (clustering && i < assignment.size() && view.cluster_far_[assignment[i]]) {
+      cluster_seen_[assignment[i]] = 1;
+      continue;
+    }
+    const scene::Cylinder& c = forest_.cylinders()[i];
+    const scene::Instance& inst = forest_.instances()[i];
+    objects_.push_back({i, inst.model, gpu_->lod_count(inst.model), c.centre, c.radius, c.height,
+                        inst.yaw_deg});
+  }
+  for (size_t c = 0; clustering && c < clusters_.size(); ++c) {
+    if (!cluster_seen_[c]) continue;
+    const ClusterObject& cl = clusters_[c];
+    objects_.push_back({n_inst + uint32_t(c), n_models + uint32_t(c), 1, cl.centre, cl.radius,
+                        cl.height, 0.0f});
+    ++s.clusters;
+  }
 }
 
 void Engine::draw_true(const std::vector<uint32_t>& visible, FrameStats& s) {
@@ -196,7 +284,29 @@ void Engine::draw_planned(View& view, const std::vector<uint32_t>& visible, cons
   const int max_lods = treegen::kMaxLods;
   batch_storage_.assign(gpu_->model_count() * size_t(max_lods), {});
   quads_.clear();
+  const uint32_t n_inst = uint32_t(forest_.instances().size());
   auto add = [&](uint32_t object, const impostor::Representation& rep, float alpha) {
+    if (object >= n_inst) {  // a far cluster: one quad, or its trees at their coarsest LOD
+      const size_t c = object - n_inst;
+      if (c >= clusters_.size()) return;
+      const ClusterObject& cl = clusters_[c];
+      if (rep.kind == impostor::Kind::true_geometry) {
+        for (uint32_t i : cl.members) {
+          gl::InstanceGPU inst = gpu_->instance(i);
+          inst.alpha = alpha;
+          const uint32_t model = forest_.instances()[i].model;
+          batch_storage_[model * size_t(max_lods) + size_t(gpu_->lod_count(model) - 1)].push_back(inst);
+        }
+      } else if (rep.kind == impostor::Kind::impostor) {
+        const impostor::CacheEntry* e = cache.get(rep.entry);
+        const GlImpostorDevice::Entry* d = e ? device_->entry(e->slot) : nullptr;
+        if (!d) return;
+        gl::InstanceGPU inst = cl.pseudo;
+        inst.alpha = alpha;
+        quads_.push_back(gl::place_quad(d->quad, inst, cl.height, d->slot));
+      }
+      return;
+    }
     gl::InstanceGPU inst = gpu_->instance(object);
     inst.alpha = alpha;
     const uint32_t model = forest_.instances()[object].model;
@@ -254,13 +364,7 @@ FrameStats Engine::render(View& view, const FrameRequest& req, const gl::Framebu
   const glm::mat4 proj = req.camera.projection(aspect, kNearPlane, kFarPlane);
 
   if (req.mode == Mode::Impostor) {
-    objects_.clear();
-    for (uint32_t i : visible_) {
-      const scene::Cylinder& c = forest_.cylinders()[i];
-      const scene::Instance& inst = forest_.instances()[i];
-      objects_.push_back({i, inst.model, gpu_->lod_count(inst.model), c.centre, c.radius, c.height,
-                          inst.yaw_deg});
-    }
+    gather_objects(view, req.camera.pos, s);
     impostor::FrameInput in;
     in.camera = policy_camera(req.camera, fb.width(), fb.height());
     in.now_ms = req.now_ms;

@@ -2,10 +2,13 @@
 //
 // PURPOSE
 //   Ties the pure-CPU impostor policy (impostor/) to the thin GL layer (gl/) for one Forest.
-//   Engine owns what every viewer shares: meshes, the renderer, the impostor texture arrays and
+//   Engine owns what every viewer shares: meshes, the renderer, the impostor texture atlas and
 //   the impostor cache (an impostor baked for one viewer serves every other whose view of that
 //   model is close enough); a View holds one viewer's planner, cost model, metrics and timers. Mode::True draws every visible tree as full geometry (LOD 0)
 //   — the baseline the thesis compares against; Mode::Impostor runs the GREMM frame loop.
+//   With impostors.cluster_factor set, a far k-means cluster of trees is one more object for
+//   the policy (object id = instances + cluster, model id = models + cluster): one impostor of
+//   all its trees at their coarsest LOD, or those trees drawn true while it has none.
 // USAGE
 //   auto ctx = gl::Context::create();  Engine engine(*forest);  engine.init(cfg, err);
 //   View view = engine.make_view(cfg);
@@ -49,6 +52,7 @@ struct FrameStats {
   double plan_ms = 0, bake_ms = 0, draw_ms = 0, total_ms = 0;
   double true_ms = 0, quads_ms = 0;  // parts of draw_ms (exact on llvmpipe, where timers finish)
   uint32_t visible = 0, true_draws = 0, impostors = 0, bakes = 0, critical = 0;
+  uint32_t clusters = 0;  // far clusters planned as one object (cluster impostors)
   size_t triangles = 0;
   float scene_quality = 1.0f;
 };
@@ -70,6 +74,7 @@ class View {
   std::unique_ptr<impostor::Planner> planner_;
   std::unique_ptr<impostor::Metrics> metrics_;
   std::unique_ptr<gl::GpuTimer> timer_;  // this view's GL timings, for its cost model
+  std::vector<uint8_t> cluster_far_;     // per cluster: planned as one object (hysteresis)
   bool has_plan_ = false;
 };
 
@@ -99,6 +104,18 @@ class Engine {
   void draw_true(const std::vector<uint32_t>& visible, FrameStats& s);
   void draw_planned(View& view, const std::vector<uint32_t>& visible, const glm::mat4& vp,
                     const glm::vec3& eye, FrameStats& s);
+  void init_clusters();
+  void gather_objects(View& view, const glm::vec3& eye, FrameStats& s);
+
+  // A k-means cluster as one object: its bounding cylinder (placed by `pseudo`, yaw 0, scale 1)
+  // and its trees, drawn at their coarsest LOD.
+  struct ClusterObject {
+    glm::vec3 centre{0.0f};  // cylinder centre (mid-height)
+    float radius = 0, height = 0;
+    scene::Sphere sphere;
+    gl::InstanceGPU pseudo{};
+    std::vector<uint32_t> members;
+  };
 
   const Forest& forest_;
   impostor::Config cfg_;
@@ -112,6 +129,8 @@ class Engine {
   std::vector<impostor::VisibleObject> objects_;
   std::vector<std::vector<gl::InstanceGPU>> batch_storage_;  // [model * lods + lod]
   std::vector<gl::QuadDraw> quads_;
+  std::vector<ClusterObject> clusters_;  // empty unless cluster_factor > 0
+  std::vector<uint8_t> cluster_seen_;    // per frame: a visible member of the far cluster
 };
 
 }  // namespace canopy::engine

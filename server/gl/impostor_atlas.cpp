@@ -324,6 +324,15 @@ void ImpostorAtlas::resize(int layers) {
 
 BakedQuad ImpostorAtlas::bake(ForestRenderer& renderer, const GpuMesh& mesh, const BakeInput& in,
                               Slot slot) {
+  InstanceGPU opaque = in.instance;
+  opaque.tint = 1.0f;  // tint is applied when the quad is drawn, per instance
+  opaque.alpha = 1.0f;
+  const TreeBatch batch{&mesh, std::span<const InstanceGPU>(&opaque, 1)};
+  return bake(renderer, std::span<const TreeBatch>(&batch, 1), in, slot);
+}
+
+BakedQuad ImpostorAtlas::bake(ForestRenderer& renderer, std::span<const TreeBatch> batches,
+                              const BakeInput& in, Slot slot) {
   const InstanceGPU& inst = in.instance;
   const float r = in.radius * inst.scale, h = in.height * inst.scale;
   const glm::vec3 centre(inst.x, inst.y + 0.5f * h, inst.z);
@@ -374,11 +383,7 @@ BakedQuad ImpostorAtlas::bake(ForestRenderer& renderer, const GpuMesh& mesh, con
   glNamedFramebufferTextureLayer(fbo_, GL_COLOR_ATTACHMENT0, texture_, 0, slot.layer);
   glNamedFramebufferRenderbuffer(fbo_, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth_);
   renderer.begin_target(fbo_, size, size, view, proj, /*transparent=*/true, slot.x, slot.y);
-  InstanceGPU opaque = inst;
-  opaque.tint = 1.0f;  // tint is applied when the quad is drawn, per instance
-  opaque.alpha = 1.0f;
-  const TreeBatch batch{&mesh, std::span<const InstanceGPU>(&opaque, 1)};
-  renderer.draw_trees(std::span<const TreeBatch>(&batch, 1));
+  renderer.draw_trees(batches);
   build_mips(slot);
 
   // Quad vectors in world space, then into the model frame (unrotate, unscale).

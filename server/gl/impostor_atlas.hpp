@@ -116,6 +116,10 @@ class ImpostorAtlas {
   static size_t slot_bytes(int size);  // one square's memory, its mips (to 4x4) included
 
   BakedQuad bake(ForestRenderer& renderer, const GpuMesh& mesh, const BakeInput& in, Slot slot);
+  // Several trees into one impostor (a cluster impostor): `in` describes the bounding cylinder
+  // of them all (in.instance places it), the batches are drawn as given (their own tints).
+  BakedQuad bake(ForestRenderer& renderer, std::span<const TreeBatch> batches, const BakeInput& in,
+                 Slot slot);
   // Groups by class, front to back to `eye` inside a class; screen-door alpha, depth written.
   void draw(std::span<QuadDraw> quads, const glm::mat4& view_proj, const glm::vec3& eye);
   // Copies one slot's level 0 out (tests, debugging).

@@ -57,6 +57,11 @@ struct Config {
   // --- critical objects -------------------------------------------------------------------
   float critical_threshold = 0;        // importance above this -> true geometry (default 0.7)
   float critical_distance_factor = 0;  // camera within factor*c -> true (>= 1) (default 1.25)
+  // Cluster impostors (thesis 8.3): a k-means cluster of trees whose bounding sphere is farther
+  // than cluster_factor times its radius is planned, baked and drawn as one object (its trees
+  // at their coarsest LOD in one impostor), back to single trees below 0.8 times that (the
+  // engine decides; the policy sees one more object) [>= 1.5; 0 or negative: off] (default off)
+  float cluster_factor = 0;
 
   // --- cache, §7 ----------------------------------------------------------------------------
   float c1 = 0;             // usage weight of n_this              (default 1)

@@ -400,5 +400,51 @@ TEST_F(RenderGL, GroundShadowsFallUnderTheTrees) {
   EXPECT_GT(darker, n / 20);
 }
 
+// Cluster impostors (cluster_factor): seen from far away, the k-means clusters of the tiny
+// forest become one object each, baked into one impostor that looks like their trees; close
+// by, the trees are single objects again.
+TEST_F(RenderGL, FarClustersBecomeOneImpostorEach) {
+  engine::Engine eng(*forest_);
+  std::string err;
+  impostor::Config cfg;
+  cfg.cluster_factor = 3.0f;
+  ASSERT_TRUE(eng.init(cfg, err)) << err;
+  const size_t clusters = forest_->layout().clusters.clusters.size();
+  ASSERT_GE(clusters, 2u);
+  engine::View view = eng.make_view();
+  gl::Framebuffer fb(160, 120);
+  scene::Camera far;
+  far.pos = {0.0f, forest_->layout().ground(0, 150) + 25.0f, 150.0f};
+  const glm::vec3 dir = glm::normalize(glm::vec3(0, forest_->layout().ground(0, 0) + 4.0f, 0) - far.pos);
+  far.yaw = scene::yaw_toward(dir);
+  far.pitch = scene::pitch_toward(dir);
+  far.fov = 30;  // the clusters cover a small part of the frame: not critical
+  engine::FrameStats s;
+  for (int frame = 0; frame < 12; ++frame)
+    s = eng.render(view, {far, engine::Mode::Impostor, 20.0f, 50.0 * frame, 50.0f}, fb);
+  EXPECT_EQ(s.visible, 5u);
+  EXPECT_EQ(s.clusters, clusters) << "every cluster is far";
+  EXPECT_EQ(s.impostors, clusters) << "one impostor per cluster, once baked";
+  EXPECT_EQ(s.true_draws, 0u);
+  image::Image imp, truth;
+  gl::Readback::read_now(fb, imp);
+  eng.render(view, {far, engine::Mode::True, 20.0f, 50.0 * 12, 50.0f}, fb);
+  gl::Readback::read_now(fb, truth);
+  size_t union_px = 0;
+  const double overlap = iou(coverage(imp), coverage(truth), union_px);
+  const double psnr = image::compare(imp, truth).psnr_db;
+  std::printf("cluster impostors against true geometry: IoU %.3f over %zu px, PSNR %.1f dB\n", overlap,
+              union_px, psnr);
+  EXPECT_GT(union_px, 300u);
+  EXPECT_GT(overlap, 0.5);
+  EXPECT_GT(psnr, 16.0);
+
+  scene::Camera near = overview(*forest_);
+  near.pos = {0.0f, forest_->layout().ground(0, 8) + 3.0f, 8.0f};
+  s = eng.render(view, {near, engine::Mode::Impostor, 20.0f, 50.0 * 13, 50.0f}, fb);
+  EXPECT_EQ(s.clusters, 0u) << "inside the forest every tree is its own object";
+  EXPECT_GT(s.visible, 0u);
+}
+
 }  // namespace
 }  // namespace canopy

@@ -22,6 +22,24 @@ TEST(ImpostorConfig, ZeroMeansDefault) {
   EXPECT_EQ(r.min_bakes_per_frame, 1);
   EXPECT_FLOAT_EQ(r.transition_ms, 250.0f);
   EXPECT_EQ(r.planner, PlannerKind::gremm);
+  EXPECT_FLOAT_EQ(r.cluster_factor, 0.0f) << "cluster impostors are off unless a scene asks";
+}
+
+TEST(ImpostorConfig, ClusterFactorIsOffOrAtLeastOneAndAHalf) {
+  Config c;
+  c.cluster_factor = -2.0f;
+  EXPECT_FLOAT_EQ(c.resolved().cluster_factor, 0.0f);
+  c.cluster_factor = 4.0f;
+  EXPECT_FLOAT_EQ(c.resolved().cluster_factor, 4.0f);
+  c.cluster_factor = 1.0f;  // a cluster that close would hold the camera: clamped
+  EXPECT_FLOAT_EQ(c.resolved().cluster_factor, 1.5f);
+  std::string err;
+  Config loaded;
+  EXPECT_EQ(load_config(nlohmann::json::parse(R"({"cluster_factor": 1.2})"), loaded, err),
+            ConfigError::out_of_range);
+  EXPECT_EQ(load_config(nlohmann::json::parse(R"({"cluster_factor": 3})"), loaded, err),
+            ConfigError::none) << err;
+  EXPECT_FLOAT_EQ(loaded.cluster_factor, 3.0f);
 }
 
 TEST(ImpostorConfig, NegativeSwitchesOffOnlyWhereAllowed) {
