@@ -1,6 +1,9 @@
 // canopy-impostor-bench: the CPU cost of planning one frame (importance, lookup, planning,
 // bookkeeping) for a forest of N instances, camera flying and turning every frame.
 // Targets (issue 4): <= 1 ms per frame at 2,560 instances, <= 10 ms at 100,000.
+// Reproducible: the flight is periodic (kPeriod frames, a closed circle with the view turning
+// twice per lap) and each benchmark times a fixed number of whole periods after the warm-up,
+// so every run times the same camera poses whatever Google Benchmark would have chosen.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -33,11 +36,18 @@ std::vector<VisibleObject> forest(std::uint32_t n) {
   return v;
 }
 
+// One lap of the flight: 200 frames = 10 s at 20 FPS. Pose(frame) == pose(frame + kPeriod).
+constexpr int kPeriod = 200;
+constexpr int kWarmup = 150;
+
 Camera flying(int frame) {
-  const float t = static_cast<float>(frame) * 0.05f;  // 20 FPS clock, seconds
+  constexpr float kTwoPi = 6.28318530717958647692f;
+  // Phase in [0, 1) from the frame index modulo the period: exactly periodic, no float drift.
+  const float phase = static_cast<float>(frame % kPeriod) / static_cast<float>(kPeriod);
   Camera c;
-  c.position = {40.0f * std::sin(t * 0.3f), 9.0f, 40.0f * std::cos(t * 0.2f)};
-  const float yaw = t * 1.2f;  // about 70 degrees per second
+  // A circle of radius 40 m around the forest centre (about 25 m/s).
+  c.position = {40.0f * std::sin(kTwoPi * phase), 9.0f, 40.0f * std::cos(kTwoPi * phase)};
+  const float yaw = 2.0f * kTwoPi * phase;  // two turns per lap: 72 degrees per second
   c.forward = {-std::sin(yaw), -0.05f, -std::cos(yaw)};
   c.vfov_deg = 60.0f;
   c.width_px = 800;
@@ -60,7 +70,7 @@ void BM_PlanFrame(benchmark::State& state) {
     ++frame;
     return planner.plan(in, dev).bakes.size();
   };
-  for (int i = 0; i < 150; ++i) step();  // warm the cache (one forced bake a frame at 100k)
+  for (int i = 0; i < kWarmup; ++i) step();  // warm the cache (one forced bake a frame at 100k)
   std::size_t bakes = 0;
   for (auto _ : state) bakes += step();
   state.counters["bakes/frame"] =
@@ -73,7 +83,9 @@ void BM_PlanFrame(benchmark::State& state) {
   state.counters["critical"] = static_cast<double>(last.critical);
 }
 
-BENCHMARK(BM_PlanFrame)->Arg(2560)->Arg(100000)->Unit(benchmark::kMillisecond);
+// Whole laps only (iterations = a multiple of kPeriod), so the mean covers every pose once.
+BENCHMARK(BM_PlanFrame)->Arg(2560)->Iterations(5 * kPeriod)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PlanFrame)->Arg(100000)->Iterations(kPeriod)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace canopy::impostor
