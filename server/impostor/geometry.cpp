@@ -8,8 +8,6 @@
 namespace canopy::impostor {
 namespace {
 
-constexpr float kPi = 3.14159265358979323846f;
-
 bool finite(glm::vec3 v) {
   return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
 }
@@ -19,35 +17,6 @@ float finite_or(float v, float fallback) {
 }
 
 }  // namespace
-
-float safe_acos(float x) {
-  if (std::isnan(x)) return kPi * 0.5f;
-  x = std::clamp(x, -1.0f, 1.0f);
-  // Abramowitz & Stegun 4.4.46: acos(t) = sqrt(1-t) * P7(t) on [0,1], |error| <= 2e-8;
-  // several times faster than acosf and as accurate at float precision.
-  const float t = std::abs(x);
-  float p = -0.0012624911f;
-  p = p * t + 0.0066700901f;
-  p = p * t - 0.0170881256f;
-  p = p * t + 0.0308918810f;
-  p = p * t - 0.0501743046f;
-  p = p * t + 0.0889789874f;
-  p = p * t - 0.2145988016f;
-  p = p * t + 1.5707963050f;
-  const float r = std::sqrt(1.0f - t) * p;
-  return x >= 0.0f ? r : kPi - r;
-}
-
-glm::vec3 safe_normalize(glm::vec3 v, glm::vec3 fallback) {
-  if (!finite(v)) return fallback;
-  const float len = glm::length(v);
-  if (!(len > 1e-12f) || !std::isfinite(len)) return fallback;
-  return v / len;
-}
-
-float angle_between(glm::vec3 a, glm::vec3 b) {
-  return safe_acos(glm::dot(a, b));
-}
 
 CameraFrame make_frame(const Camera& c) {
   CameraFrame f;
@@ -77,18 +46,6 @@ CameraFrame make_frame(const Camera& c) {
   f.near_m = std::clamp(finite_or(c.near_m, 0.1f), 1e-6f, 1e6f);
   f.width_px = w;
   return f;
-}
-
-float bounding_c(const Cylinder& cyl) {
-  const float r = std::max(finite_or(cyl.radius, 0.0f), 0.0f);
-  const float hh = 0.5f * std::max(finite_or(cyl.height, 0.0f), 0.0f);
-  return std::sqrt(r * r + hh * hh);
-}
-
-bool inside_cylinder(const Cylinder& cyl, glm::vec3 p) {
-  const glm::vec3 d = p - cyl.centre;
-  const float horizontal2 = d.x * d.x + d.z * d.z;
-  return horizontal2 <= cyl.radius * cyl.radius && std::abs(d.y) <= 0.5f * cyl.height;
 }
 
 glm::vec3 world_to_model(glm::vec3 v, float yaw_deg) {

@@ -8,6 +8,9 @@
 // Thread-safety: pure functions.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
+#include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 
 namespace canopy::impostor {
@@ -50,16 +53,16 @@ struct Cylinder {
 };
 
 // c of GREMM.md §1: the largest distance from the cylinder centre to a point inside it.
-float bounding_c(const Cylinder& cyl);
+inline float bounding_c(const Cylinder& cyl);
 
 // True when `p` lies inside or on the cylinder (the camera-inside rule for critical objects).
-bool inside_cylinder(const Cylinder& cyl, glm::vec3 p);
+inline bool inside_cylinder(const Cylinder& cyl, glm::vec3 p);
 
 // acos with its argument clamped to [-1, 1] (a NaN argument gives pi/2).
-float safe_acos(float x);
+inline float safe_acos(float x);
 
 // v normalised, or `fallback` when |v| is tiny or not finite.
-glm::vec3 safe_normalize(glm::vec3 v, glm::vec3 fallback);
+inline glm::vec3 safe_normalize(glm::vec3 v, glm::vec3 fallback);
 
 // A world-space direction expressed in the frame of a model placed with yaw `yaw_deg`
 // (rotation about +Y, counter-clockwise seen from above): the inverse rotation.
@@ -67,6 +70,60 @@ glm::vec3 world_to_model(glm::vec3 world_dir, float yaw_deg);
 glm::vec3 model_to_world(glm::vec3 model_dir, float yaw_deg);
 
 // Angle between two unit vectors in radians, clamped (dot slightly above 1 gives 0).
-float angle_between(glm::vec3 a, glm::vec3 b);
+inline float angle_between(glm::vec3 a, glm::vec3 b);
+
+// --- inline definitions: these run per object per frame in the planner's hot loop, so they are
+// defined here where every caller (planner, cache, importance) can inline them.
+
+namespace geometry_detail {
+inline bool finite3(glm::vec3 v) {
+  return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
+}
+inline float finite_or(float v, float fallback) {
+  return std::isfinite(v) ? v : fallback;
+}
+}  // namespace geometry_detail
+
+inline float safe_acos(float x) {
+  constexpr float kPi = 3.14159265358979323846f;
+  if (std::isnan(x)) return kPi * 0.5f;
+  x = std::clamp(x, -1.0f, 1.0f);
+  // Abramowitz & Stegun 4.4.46: acos(t) = sqrt(1-t) * P7(t) on [0,1], |error| <= 2e-8;
+  // several times faster than acosf and as accurate at float precision.
+  const float t = std::abs(x);
+  float p = -0.0012624911f;
+  p = p * t + 0.0066700901f;
+  p = p * t - 0.0170881256f;
+  p = p * t + 0.0308918810f;
+  p = p * t - 0.0501743046f;
+  p = p * t + 0.0889789874f;
+  p = p * t - 0.2145988016f;
+  p = p * t + 1.5707963050f;
+  const float r = std::sqrt(1.0f - t) * p;
+  return x >= 0.0f ? r : kPi - r;
+}
+
+inline glm::vec3 safe_normalize(glm::vec3 v, glm::vec3 fallback) {
+  if (!geometry_detail::finite3(v)) return fallback;
+  const float len = glm::length(v);
+  if (!(len > 1e-12f) || !std::isfinite(len)) return fallback;
+  return v / len;
+}
+
+inline float angle_between(glm::vec3 a, glm::vec3 b) {
+  return safe_acos(glm::dot(a, b));
+}
+
+inline float bounding_c(const Cylinder& cyl) {
+  const float r = std::max(geometry_detail::finite_or(cyl.radius, 0.0f), 0.0f);
+  const float hh = 0.5f * std::max(geometry_detail::finite_or(cyl.height, 0.0f), 0.0f);
+  return std::sqrt(r * r + hh * hh);
+}
+
+inline bool inside_cylinder(const Cylinder& cyl, glm::vec3 p) {
+  const glm::vec3 d = p - cyl.centre;
+  const float horizontal2 = d.x * d.x + d.z * d.z;
+  return horizontal2 <= cyl.radius * cyl.radius && std::abs(d.y) <= 0.5f * cyl.height;
+}
 
 }  // namespace canopy::impostor

@@ -7,7 +7,10 @@
 // Thread-safety: pure functions; random01 is a stateless hash (same inputs, same value).
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
+#include <glm/geometric.hpp>
 
 #include "impostor/config.hpp"
 #include "impostor/geometry.hpp"
@@ -16,17 +19,17 @@ namespace canopy::impostor {
 
 // alpha of eq 5.2 (apparent size): h*w*cr / (4 d^2 tan^2(FOV/2)) while w < d tan(FOV/2) and
 // h < (d/cr) tan(FOV/2); 1 once either bound is reached. FOV = horizontal FOV.
-float apparent_size(float w, float h, float d, float tan_half_hfov, float cr);
+inline float apparent_size(float w, float h, float d, float tan_half_hfov, float cr);
 
 // theta of eq 5.2: angle between vf and u projected onto the plane orthogonal to vu (radians,
 // acos clamped). u pointing straight along vu (no horizontal part) gives 0.
-float horizontal_angle(glm::vec3 vf, glm::vec3 vu, glm::vec3 u);
+inline float horizontal_angle(glm::vec3 vf, glm::vec3 vu, glm::vec3 u);
 
 // Whether the bounding sphere (centre, c) touches the view frustum (no far plane).
-bool in_view(const CameraFrame& cam, glm::vec3 centre, float c);
+inline bool in_view(const CameraFrame& cam, glm::vec3 centre, float c);
 
 // g(o, view) of eq 5.2/5.3, in [0,1].
-float view_importance(const Config& cfg, const CameraFrame& cam, const Cylinder& cyl);
+inline float view_importance(const Config& cfg, const CameraFrame& cam, const Cylinder& cyl);
 
 // The dead-reckoned secondary view of eq 5.4-5.5: psi = now - prev (translation and rotation),
 // secondary = now + k*psi. The rotation is extrapolated as k times the rotation taking prev's
@@ -35,9 +38,80 @@ Camera secondary_view(const Camera& prev, const Camera& now, float k);
 
 // Deterministic uniform value in [0,1) from (seed, frame, object): a splitmix64 hash, so the
 // random term does not depend on the order objects are visited in.
-float random01(std::uint64_t seed, std::uint64_t frame, std::uint32_t object);
+inline float random01(std::uint64_t seed, std::uint64_t frame, std::uint32_t object);
 
 // tau of eq 5.1, in [0,1], from the two g values and the random draw.
-float importance(const Config& cfg, float g_primary, float g_secondary, float rnd01);
+inline float importance(const Config& cfg, float g_primary, float g_secondary, float rnd01);
+
+// --- inline definitions: run per object per frame in the planner's hot loop.
+
+namespace importance_detail {
+inline float clamp01(float v) {
+  return std::isfinite(v) ? std::clamp(v, 0.0f, 1.0f) : 0.0f;
+}
+}  // namespace importance_detail
+
+inline float apparent_size(float w, float h, float d, float tan_half_hfov, float cr) {
+  if (!std::isfinite(w) || !std::isfinite(h) || !std::isfinite(d)) return 0.0f;
+  if (w <= 0.0f || h <= 0.0f) return 0.0f;
+  const float half_width = d * tan_half_hfov;  // half of the view's width at distance d
+  if (w >= half_width || h >= (d / cr) * tan_half_hfov) return 1.0f;
+  // Here d > 0 and half_width > w > 0, so the denominator is positive and finite.
+  return importance_detail::clamp01(h * w * cr / (4.0f * half_width * half_width));
+}
+
+inline float horizontal_angle(glm::vec3 vf, glm::vec3 vu, glm::vec3 u) {
+  const glm::vec3 p = u - glm::dot(u, vu) * vu;
+  const float len = glm::length(p);
+  if (!(len > 1e-9f)) return 0.0f;
+  return safe_acos(glm::dot(vf, p / len));
+}
+
+inline bool in_view(const CameraFrame& cam, glm::vec3 centre, float c) {
+  const glm::vec3 d = centre - cam.position;
+  const float z = glm::dot(d, cam.vf);  // depth along the view
+  const float x = glm::dot(d, cam.vr);
+  const float y = glm::dot(d, cam.vu);
+  if (z + c < cam.near_m) return false;
+  // Side planes: distance of the centre from the plane x = z*tan (normalised by sqrt(1+tan^2)).
+  const float nh = cam.side_norm_h;
+  const float nv = cam.side_norm_v;
+  if (std::abs(x) - z * cam.tan_half_h > c * nh) return false;
+  if (std::abs(y) - z * cam.tan_half_v > c * nv) return false;
+  return true;
+}
+
+inline float view_importance(const Config& cfg, const CameraFrame& cam, const Cylinder& cyl) {
+  const float c = bounding_c(cyl);
+  if (!in_view(cam, cyl.centre, c)) return 0.0f;
+  const glm::vec3 to = cyl.centre - cam.position;
+  const float d = std::max(glm::length(to), 1e-9f);
+  const glm::vec3 u = safe_normalize(to, cam.vf);
+  const float alpha = apparent_size(2.0f * cyl.radius, cyl.height, d, cam.tan_half_h, cam.cr);
+  using importance_detail::clamp01;
+  const float front = clamp01(cam.near_m / d);
+  const float theta = horizontal_angle(cam.vf, cam.vu, u);
+  const float centring = clamp01((cam.hfov - 2.0f * theta) / cam.hfov);
+  const float wsum = cfg.ks + cfg.kf + cfg.kc;
+  if (!(wsum > 0.0f)) return 0.0f;
+  return clamp01((cfg.ks * alpha + cfg.kf * front + cfg.kc * centring) / wsum);
+}
+
+inline float random01(std::uint64_t seed, std::uint64_t frame, std::uint32_t object) {
+  std::uint64_t z = seed * 0x9E3779B97F4A7C15ull + frame * 0xBF58476D1CE4E5B9ull + object;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  z ^= z >> 31;
+  return static_cast<float>(z >> 40) * (1.0f / 16777216.0f);  // 24 bits -> [0,1)
+}
+
+inline float importance(const Config& cfg, float g_primary, float g_secondary, float rnd01) {
+  const float wsum = cfg.wp + cfg.ws + cfg.wr;
+  if (!(wsum > 0.0f)) return 0.0f;
+  using importance_detail::clamp01;
+  return clamp01(
+      (cfg.wp * clamp01(g_primary) + cfg.ws * clamp01(g_secondary) + cfg.wr * clamp01(rnd01)) /
+      wsum);
+}
 
 }  // namespace canopy::impostor

@@ -20,16 +20,6 @@ float projected(float d, float c) {
 
 }  // namespace
 
-float view_angle(glm::vec3 a, glm::vec3 b) {
-  const float dot = glm::dot(a, b);
-  if (dot > 0.9999f) {
-    // Tiny angles: acos(dot ~ 1) loses digits; asin(|a x b|) ~ s + s^3/6 is exact here.
-    const float s = glm::length(glm::cross(a, b));
-    return s + s * s * s * (1.0f / 6.0f);
-  }
-  return safe_acos(dot);
-}
-
 float gamma_dir(glm::vec3 vo, glm::vec3 vr, float k_rad) {
   const float dot = glm::dot(vo, vr);
   if (!(dot > 0.0f) || !(k_rad > 0.0f)) return 0.0f;

@@ -7,14 +7,16 @@
 // Does NOT: look anything up (see cache.hpp). Thread-safety: pure functions.
 #pragma once
 
+#include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 
 #include "impostor/config.hpp"
+#include "impostor/geometry.hpp"
 
 namespace canopy::impostor {
 
 // The angle between two unit vectors (radians), accurate also when it is tiny; never NaN.
-float view_angle(glm::vec3 a, glm::vec3 b);
+inline float view_angle(glm::vec3 a, glm::vec3 b);
 
 // Eq 5.9: 1 - acos(vo.vr)/k if vo.vr > 0 and acos(vo.vr) < k, else 0 (k in radians; vo.vr
 // clamped to [-1,1]).
@@ -67,5 +69,16 @@ class SceneQuality {
   float qmax_ = 0.0f;
   int n_ = 0;
 };
+
+// Inline: the cache evaluates it for every candidate impostor, every object, every frame.
+inline float view_angle(glm::vec3 a, glm::vec3 b) {
+  const float dot = glm::dot(a, b);
+  if (dot > 0.9999f) {
+    // Tiny angles: acos(dot ~ 1) loses digits; asin(|a x b|) ~ s + s^3/6 is exact here.
+    const float s = glm::length(glm::cross(a, b));
+    return s + s * s * s * (1.0f / 6.0f);
+  }
+  return safe_acos(dot);
+}
 
 }  // namespace canopy::impostor
