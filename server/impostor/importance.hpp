@@ -31,6 +31,11 @@ inline bool in_view(const CameraFrame& cam, glm::vec3 centre, float c);
 // g(o, view) of eq 5.2/5.3, in [0,1].
 inline float view_importance(const Config& cfg, const CameraFrame& cam, const Cylinder& cyl);
 
+// The same value as view_importance(cfg, cam, cyl), for a caller that already has
+// c = bounding_c(cyl) and to = cyl.centre - cam.position (the planner, once per object per view).
+inline float view_importance_from(const Config& cfg, const CameraFrame& cam, const Cylinder& cyl,
+                                  float c, glm::vec3 to);
+
 // The dead-reckoned secondary view of eq 5.4-5.5: psi = now - prev (translation and rotation),
 // secondary = now + k*psi. The rotation is extrapolated as k times the rotation taking prev's
 // orientation to now's (angle capped at 180 degrees). Zero motion returns `now`.
@@ -67,34 +72,44 @@ inline float horizontal_angle(glm::vec3 vf, glm::vec3 vu, glm::vec3 u) {
   return safe_acos(glm::dot(vf, p / len));
 }
 
-inline bool in_view(const CameraFrame& cam, glm::vec3 centre, float c) {
-  const glm::vec3 d = centre - cam.position;
+namespace importance_detail {
+// in_view() for d = centre - cam.position.
+inline bool in_view_to(const CameraFrame& cam, glm::vec3 d, float c) {
   const float z = glm::dot(d, cam.vf);  // depth along the view
-  const float x = glm::dot(d, cam.vr);
-  const float y = glm::dot(d, cam.vu);
   if (z + c < cam.near_m) return false;
   // Side planes: distance of the centre from the plane x = z*tan (normalised by sqrt(1+tan^2)).
-  const float nh = cam.side_norm_h;
-  const float nv = cam.side_norm_v;
-  if (std::abs(x) - z * cam.tan_half_h > c * nh) return false;
-  if (std::abs(y) - z * cam.tan_half_v > c * nv) return false;
+  const float x = glm::dot(d, cam.vr);
+  if (std::abs(x) - z * cam.tan_half_h > c * cam.side_norm_h) return false;
+  const float y = glm::dot(d, cam.vu);
+  if (std::abs(y) - z * cam.tan_half_v > c * cam.side_norm_v) return false;
   return true;
 }
+}  // namespace importance_detail
 
-inline float view_importance(const Config& cfg, const CameraFrame& cam, const Cylinder& cyl) {
-  const float c = bounding_c(cyl);
-  if (!in_view(cam, cyl.centre, c)) return 0.0f;
-  const glm::vec3 to = cyl.centre - cam.position;
-  const float d = std::max(glm::length(to), 1e-9f);
-  const glm::vec3 u = safe_normalize(to, cam.vf);
-  const float alpha = apparent_size(2.0f * cyl.radius, cyl.height, d, cam.tan_half_h, cam.cr);
+inline bool in_view(const CameraFrame& cam, glm::vec3 centre, float c) {
+  return importance_detail::in_view_to(cam, centre - cam.position, c);
+}
+
+inline float view_importance_from(const Config& cfg, const CameraFrame& cam, const Cylinder& cyl,
+                                  float c, glm::vec3 to) {
   using importance_detail::clamp01;
+  if (!importance_detail::in_view_to(cam, to, c)) return 0.0f;
+  const float len = glm::length(to);
+  const float d = std::max(len, 1e-9f);
+  // safe_normalize(to, cam.vf), reusing len
+  const glm::vec3 u =
+      geometry_detail::finite3(to) && len > 1e-12f && std::isfinite(len) ? to / len : cam.vf;
+  const float alpha = apparent_size(2.0f * cyl.radius, cyl.height, d, cam.tan_half_h, cam.cr);
   const float front = clamp01(cam.near_m / d);
   const float theta = horizontal_angle(cam.vf, cam.vu, u);
   const float centring = clamp01((cam.hfov - 2.0f * theta) / cam.hfov);
   const float wsum = cfg.ks + cfg.kf + cfg.kc;
   if (!(wsum > 0.0f)) return 0.0f;
   return clamp01((cfg.ks * alpha + cfg.kf * front + cfg.kc * centring) / wsum);
+}
+
+inline float view_importance(const Config& cfg, const CameraFrame& cam, const Cylinder& cyl) {
+  return view_importance_from(cfg, cam, cyl, bounding_c(cyl), cyl.centre - cam.position);
 }
 
 inline float random01(std::uint64_t seed, std::uint64_t frame, std::uint32_t object) {

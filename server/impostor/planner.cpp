@@ -74,7 +74,9 @@ Planner::Planner(const Config& cfg, Cache& shared)
 }
 
 Planner::Planner(const Config& cfg)
-    : cfg_(cfg.resolved()), cost_(cfg_), own_cache_(std::make_unique<Cache>(cfg_)),
+    : cfg_(cfg.resolved()),
+      cost_(cfg_),
+      own_cache_(std::make_unique<Cache>(cfg_)),
       cache_(*own_cache_) {
   init_lod_defaults();
 }
@@ -155,8 +157,11 @@ void Planner::analyse_one(const VisibleObject& o, Work& w) {
   } else {
     w.vo = world_to_model(vo_world, yaw);
   }
-  const float g1 = view_importance(cfg_, cam_, cyl);
-  const float g2 = sec_differs_ ? view_importance(cfg_, sec_cam_, cyl) : g1;
+  // c and the primary view's vector to the object are known already (-to_viewer is exact).
+  const float g1 = view_importance_from(cfg_, cam_, cyl, w.c, -to_viewer);
+  const float g2 =
+      sec_differs_ ? view_importance_from(cfg_, sec_cam_, cyl, w.c, cyl.centre - sec_cam_.position)
+                   : g1;
   const float rnd =
       cfg_.wr > 0.0f ? random01(static_cast<std::uint64_t>(cfg_.seed), frame_, o.object) : 0.0f;
   w.tau = importance(cfg_, g1, g2, rnd);
