@@ -70,24 +70,6 @@ EntryId Cache::make_id(std::uint32_t index) const {
   return (slots_[index].generation << kIndexBits) | index;
 }
 
-const Cache::Slot* Cache::slot_of(EntryId id) const {
-  if (id == kNoEntry) return nullptr;
-  const std::uint32_t index = id & kIndexMask;
-  if (index >= slots_.size()) return nullptr;
-  const Slot& s = slots_[index];
-  if (!s.live || (id >> kIndexBits) != s.generation) return nullptr;
-  return &s;
-}
-
-bool Cache::valid(EntryId id) const {
-  return slot_of(id) != nullptr;
-}
-
-const CacheEntry* Cache::get(EntryId id) const {
-  const Slot* s = slot_of(id);
-  return s ? &s->e : nullptr;
-}
-
 // Bins: latitude bands uniform in y = sin(elevation) (equal area), longitude sectors uniform in
 // the diamond angle of (x, z). Both are monotonic in the true angles, so a query's angular
 // window maps to a contiguous range of bands and a (wrapping) range of sectors, without trig.
@@ -269,19 +251,6 @@ float Cache::usage_of(const Slot& s) const {
 float Cache::usage(EntryId id) const {
   const Slot* s = slot_of(id);
   return s ? usage_of(*s) : 0.0f;
-}
-
-void Cache::protect(EntryId id) {
-  if (slot_of(id)) slots_[id & kIndexMask].protected_frame = frame_ + 1;
-}
-
-bool Cache::is_protected(EntryId id) const {
-  const Slot* s = slot_of(id);
-  return s && s->protected_frame == frame_ + 1;
-}
-
-void Cache::touch(EntryId id) {
-  if (slot_of(id)) slots_[id & kIndexMask].e.n_this += 1.0f;
 }
 
 void Cache::end_frame() {

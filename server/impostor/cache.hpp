@@ -198,4 +198,37 @@ class Cache {
   mutable CacheStats stats_;
 };
 
+// --- inline: called for every object every frame (planner analysis and assignment).
+
+inline const Cache::Slot* Cache::slot_of(EntryId id) const {
+  if (id == kNoEntry) return nullptr;
+  const std::uint32_t index = id & kIndexMask;
+  if (index >= slots_.size()) return nullptr;
+  const Slot& s = slots_[index];
+  if (!s.live || (id >> kIndexBits) != s.generation) return nullptr;
+  return &s;
+}
+
+inline bool Cache::valid(EntryId id) const {
+  return slot_of(id) != nullptr;
+}
+
+inline const CacheEntry* Cache::get(EntryId id) const {
+  const Slot* s = slot_of(id);
+  return s ? &s->e : nullptr;
+}
+
+inline void Cache::protect(EntryId id) {
+  if (slot_of(id)) slots_[id & kIndexMask].protected_frame = frame_ + 1;
+}
+
+inline bool Cache::is_protected(EntryId id) const {
+  const Slot* s = slot_of(id);
+  return s && s->protected_frame == frame_ + 1;
+}
+
+inline void Cache::touch(EntryId id) {
+  if (slot_of(id)) slots_[id & kIndexMask].e.n_this += 1.0f;
+}
+
 }  // namespace canopy::impostor

@@ -113,10 +113,15 @@ void Planner::reset(Device& dev) {
   last_carry_out_ = 0.0f;
 }
 
-Planner::ObjState* Planner::state_of(std::uint32_t object) {
+// Called twice per object per frame: the common case (state exists) stays small enough to inline.
+inline Planner::ObjState* Planner::state_of(std::uint32_t object) {
+  if (object < states_.size() && object < kMaxObjects) return &states_[object];
+  return grow_states(object);
+}
+
+Planner::ObjState* Planner::grow_states(std::uint32_t object) {
   if (object >= kMaxObjects) return nullptr;
-  if (object >= states_.size())
-    states_.resize(std::max<std::size_t>(object + 1, states_.size() * 2));
+  states_.resize(std::max<std::size_t>(object + 1, states_.size() * 2));
   return &states_[object];
 }
 
@@ -413,7 +418,12 @@ void Planner::execute_bakes(Device& dev) {
       ++plan_.failed_bakes;
       continue;
     }
-    const CacheEntry& e = *cache_.get(id);
+    const CacheEntry* inserted = cache_.get(id);
+    if (!inserted) {  // cannot happen (insert returned it), but never dereference null
+      ++plan_.failed_bakes;
+      continue;
+    }
+    const CacheEntry& e = *inserted;
     BakeRequest req;
     req.entry = id;
     req.object = w.o->object;
@@ -491,7 +501,7 @@ void Planner::assign() {
     } else if (w.fit.id != kNoEntry) {
       rep = {Kind::impostor, 0, w.fit.id};
       d.quality = w.fit.quality;
-      d.render_dir_model = cache_.get(w.fit.id)->dir_model;
+      if (const CacheEntry* e = cache_.get(w.fit.id)) d.render_dir_model = e->dir_model;
       cache_.touch(w.fit.id);
       ++plan_.impostors;
     } else {

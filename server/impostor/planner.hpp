@@ -165,6 +165,7 @@ class Planner {
   [[nodiscard]] FitQuery query_of(const Work& w) const;
   [[nodiscard]] float draw_cost(const Representation& r, std::uint32_t model) const;
   ObjState* state_of(std::uint32_t object);
+  ObjState* grow_states(std::uint32_t object);  // state_of's slow path
   void init_lod_defaults();
 
   Config cfg_;

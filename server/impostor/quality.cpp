@@ -77,17 +77,6 @@ float object_quality(const Config& cfg, const Aspects& a) {
   return clamp01(s / wsum);
 }
 
-void SceneQuality::add(float q, float imp) {
-  q = clamp01(q);
-  imp = clamp01(imp);
-  weighted_ += static_cast<double>(q) * static_cast<double>(imp);
-  weights_ += static_cast<double>(imp);
-  plain_ += static_cast<double>(q);
-  qmin_ = n_ == 0 ? q : std::min(qmin_, q);
-  qmax_ = n_ == 0 ? q : std::max(qmax_, q);
-  ++n_;
-}
-
 float SceneQuality::value(const Config& cfg) const {
   if (n_ == 0) return 1.0f;
   const double mean = weights_ > 1e-12 ? weighted_ / weights_ : plain_ / n_;

@@ -7,6 +7,8 @@
 // Does NOT: look anything up (see cache.hpp). Thread-safety: pure functions.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 
@@ -70,6 +72,12 @@ class SceneQuality {
   int n_ = 0;
 };
 
+namespace quality_detail {
+inline float clamp01(float v) {
+  return std::isfinite(v) ? std::clamp(v, 0.0f, 1.0f) : 0.0f;
+}
+}  // namespace quality_detail
+
 // Inline: the cache evaluates it for every candidate impostor, every object, every frame.
 inline float view_angle(glm::vec3 a, glm::vec3 b) {
   const float dot = glm::dot(a, b);
@@ -79,6 +87,18 @@ inline float view_angle(glm::vec3 a, glm::vec3 b) {
     return s + s * s * s * (1.0f / 6.0f);
   }
   return safe_acos(dot);
+}
+
+// Inline: the planner adds every object of every frame.
+inline void SceneQuality::add(float q, float imp) {
+  q = quality_detail::clamp01(q);
+  imp = quality_detail::clamp01(imp);
+  weighted_ += static_cast<double>(q) * static_cast<double>(imp);
+  weights_ += static_cast<double>(imp);
+  plain_ += static_cast<double>(q);
+  qmin_ = n_ == 0 ? q : std::min(qmin_, q);
+  qmax_ = n_ == 0 ? q : std::max(qmax_, q);
+  ++n_;
 }
 
 }  // namespace canopy::impostor
