@@ -112,7 +112,8 @@ void Cache::for_each_candidate(const FitQuery& q, float cos_k, float sin_k, F&& 
     // Rotate the horizontal direction by -/+ daz (in the same (x, z) order as diamond()).
     const int lo = sector_of(hx * c - hz * s, hz * c + hx * s);
     const int hi = sector_of(hx * c + hz * s, hz * c - hx * s);
-    count = (hi - lo + az_bins_) % az_bins_ + 1;
+    // (hi - lo) mod az_bins_, + 1, without an integer division (both are in [0, az_bins_)).
+    count = hi - lo < 0 ? hi - lo + az_bins_ + 1 : hi - lo + 1;
     a0 = lo;
     if (count > az_bins_) count = az_bins_;
   }
