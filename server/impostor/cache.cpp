@@ -140,7 +140,7 @@ void Cache::for_each_candidate(const FitQuery& q, float cos_k, float sin_k, F&& 
   }
 }
 
-Cache::Prepared Cache::prepare(const FitQuery& q) const {
+inline Cache::Prepared Cache::prepare(const FitQuery& q) const {
   Prepared p;
   p.inv_ri_star = q.ri_star > 0.0f ? 1.0f / q.ri_star : 0.0f;
   p.c = std::max(q.c, 0.0f);
@@ -151,7 +151,7 @@ Cache::Prepared Cache::prepare(const FitQuery& q) const {
 }
 
 // Equation 5.8 over 5.9/5.12/5.14/5.18, written out for speed; agrees with object_quality().
-float Cache::base_quality(const CacheEntry& e, const FitQuery& q, const Prepared& p) const {
+inline float Cache::base_quality(const CacheEntry& e, const FitQuery& q, const Prepared& p) const {
   float persp = 0.0f;
   if (p.persp_ok && e.distance > p.c_lo) {
     const float err = p.c > 0.0f ? std::abs(p.p_o - e.distance * p.c / (e.distance - p.c)) : 0.0f;
@@ -164,7 +164,7 @@ float Cache::base_quality(const CacheEntry& e, const FitQuery& q, const Prepared
   return w_persp_ * persp + w_lod_ * e.lod_quality + w_res_ * res;
 }
 
-float Cache::evaluate(const CacheEntry& e, const FitQuery& q, const Prepared& p,
+inline float Cache::evaluate(const CacheEntry& e, const FitQuery& q, const Prepared& p,
                       float to_beat) const {
   const float dot = glm::dot(q.vo, e.dir_model);
   if (!(dot > cos_k_) || !(dot > 0.0f)) return 0.0f;  // outside k_dir: gamma_dir = 0, unusable

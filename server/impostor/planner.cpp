@@ -208,7 +208,8 @@ void Planner::finish_analysis(Work& w, const ObjState* st) {
   }
   w.est_ms = draw_cost(r, w.o->model);
   if (!st || st->last_frame + 1 != frame_) return;
-  if (st->cur.kind == Kind::impostor) cache_.protect(st->cur.entry);
+  // (protect() is idempotent; the shown impostor is usually the fit protected above)
+  if (st->cur.kind == Kind::impostor && st->cur.entry != r.entry) cache_.protect(st->cur.entry);
   if (st->prev.kind == Kind::impostor) cache_.protect(st->prev.entry);
   if (st->prev.kind != Kind::none &&
       now_ms_ - st->since_ms < static_cast<double>(cfg_.transition_ms)) {
@@ -461,20 +462,21 @@ void Planner::execute_bakes(Device& dev) {
 
 // After the bakes: an object on a re-rendered impostor takes the new one if it fits it better
 // (else keeps the best old one); an object with none may find one of this frame's new ones.
-void Planner::rematch(Work& w) const {
+inline void Planner::rematch(Work& w) const {
   if (bakes_this_frame_ == 0 || w.critical || w.baked) return;
-  const FitQuery q = query_of(w);
   if (w.fit.id == kNoEntry) {
+    const FitQuery q = query_of(w);
     for (EntryId nid : fresh_entries_) {
       const float qn = cache_.quality_of(nid, q);
       if (qn > w.fit.quality) w.fit = Fit{nid, qn};
     }
     return;
   }
+  // Usually nothing was re-rendered for this object's impostor: check that before anything else.
   const std::uint32_t idx = cache_.index_of(w.fit.id);
   if (idx >= replacement_stamp_.size() || replacement_stamp_[idx] != frame_) return;
   const EntryId nid = entry_replacement_[idx];
-  const float qn = cache_.quality_of(nid, q);
+  const float qn = cache_.quality_of(nid, query_of(w));
   if (qn > w.fit.quality) w.fit = Fit{nid, qn};
 }
 
