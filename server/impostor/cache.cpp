@@ -142,7 +142,6 @@ void Cache::for_each_candidate(const FitQuery& q, float cos_k, float sin_k, F&& 
 
 inline Cache::Prepared Cache::prepare(const FitQuery& q) const {
   Prepared p;
-  p.inv_ri_star = q.ri_star > 0.0f ? 1.0f / q.ri_star : 0.0f;
   p.c = std::max(q.c, 0.0f);
   p.c_lo = p.c * (1.0f + 1e-4f);
   p.persp_ok = std::isfinite(q.distance) && q.distance > p.c_lo;
@@ -159,13 +158,16 @@ inline float Cache::base_quality(const CacheEntry& e, const FitQuery& q, const P
   }
   const float t = static_cast<float>(e.texels);
   float res = 1.0f;
-  if (t < q.ri_star && t < static_cast<float>(max_texels()))
-    res = (t * p.inv_ri_star) * (t * p.inv_ri_star);
+  if (t < q.ri_star && t < static_cast<float>(max_texels())) {
+    // Only here (rare: the entry is smaller than needed) is 1/ri* wanted, so not in prepare().
+    const float inv_ri_star = q.ri_star > 0.0f ? 1.0f / q.ri_star : 0.0f;
+    res = (t * inv_ri_star) * (t * inv_ri_star);
+  }
   return w_persp_ * persp + w_lod_ * e.lod_quality + w_res_ * res;
 }
 
 inline float Cache::evaluate(const CacheEntry& e, const FitQuery& q, const Prepared& p,
-                      float to_beat) const {
+                             float to_beat) const {
   const float dot = glm::dot(q.vo, e.dir_model);
   if (!(dot > cos_k_) || !(dot > 0.0f)) return 0.0f;  // outside k_dir: gamma_dir = 0, unusable
   const float base = base_quality(e, q, p);

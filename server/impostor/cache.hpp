@@ -150,7 +150,6 @@ class Cache {
   [[nodiscard]] const Slot* slot_of(EntryId id) const;
   [[nodiscard]] float usage_of(const Slot& s) const;
   struct Prepared {  // per-query constants of the quality evaluation
-    float inv_ri_star = 0.0f;
     float c = 0.0f;
     float c_lo = 0.0f;
     float p_o = 0.0f;
