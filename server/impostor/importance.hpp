@@ -93,15 +93,23 @@ inline bool in_view(const CameraFrame& cam, glm::vec3 centre, float c) {
 inline float view_importance_from(const Config& cfg, const CameraFrame& cam, const Cylinder& cyl,
                                   float c, glm::vec3 to) {
   using importance_detail::clamp01;
-  if (!importance_detail::in_view_to(cam, to, c)) return 0.0f;
+  // in_view(), keeping the camera-space coordinates (x, y, z) of the centre for theta.
+  const float z = glm::dot(to, cam.vf);
+  if (z + c < cam.near_m) return 0.0f;
+  const float x = glm::dot(to, cam.vr);
+  if (std::abs(x) - z * cam.tan_half_h > c * cam.side_norm_h) return 0.0f;
+  const float y = glm::dot(to, cam.vu);
+  if (std::abs(y) - z * cam.tan_half_v > c * cam.side_norm_v) return 0.0f;
   const float len = glm::length(to);
   const float d = std::max(len, 1e-9f);
-  // safe_normalize(to, cam.vf), reusing len
-  const glm::vec3 u =
-      geometry_detail::finite3(to) && len > 1e-12f && std::isfinite(len) ? to / len : cam.vf;
   const float alpha = apparent_size(2.0f * cyl.radius, cyl.height, d, cam.tan_half_h, cam.cr);
   const float front = clamp01(cam.near_m / d);
-  const float theta = horizontal_angle(cam.vf, cam.vu, u);
+  // theta = horizontal_angle(vf, vu, to/len) without normalising anything: in the orthonormal
+  // camera frame, `to` projected onto the plane orthogonal to vu is (x, z), so
+  // cos(theta) = z / |(x, z)|. As there, no horizontal part (or a degenerate or non-finite
+  // `to`: both comparisons fail) gives 0.
+  const float hyp = std::sqrt(x * x + z * z);
+  const float theta = len > 1e-12f && hyp > 1e-9f * len ? safe_acos(z / hyp) : 0.0f;
   const float centring = clamp01((cam.hfov - 2.0f * theta) / cam.hfov);
   const float wsum = cfg.ks + cfg.kf + cfg.kc;
   if (!(wsum > 0.0f)) return 0.0f;

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <glm/geometric.hpp>
 #include <glm/trigonometric.hpp>
@@ -60,6 +61,39 @@ TEST(ImpostorImportance, ViewImportanceEq52And53) {
   // At the horizontal edge (10,0,-10): theta = pi/4 = FOV/2 -> centring 0; d = 14.1421,
   // alpha = 4/(4*200) = 0.005, dn/d = 0.0707107: g = (0.005 + 0.0353553)/2 = 0.0201777.
   EXPECT_NEAR(view_importance(cfg, cam, {{10, 0, -10}, 1.0f, 2.0f}), 0.0201777f, 1e-6f);
+}
+
+// view_importance() finds theta from camera-space coordinates instead of calling
+// horizontal_angle(); both must give the same g (eq 5.2) for cameras and objects all around.
+TEST(ImpostorImportance, ViewImportanceAgreesWithTheEquationsTermByTerm) {
+  Config cfg = Config{}.resolved();
+  int in_view_count = 0;
+  for (int i = 0; i < 2000; ++i) {
+    const float a = 0.37f * static_cast<float>(i);
+    Camera cam;
+    cam.position = {3.0f * std::sin(a), 1.0f + std::cos(1.3f * a), 2.0f * std::cos(0.7f * a)};
+    cam.forward = {std::sin(0.11f * a), 0.4f * std::sin(0.23f * a), -std::cos(0.11f * a)};
+    cam.up = {0.1f * std::sin(0.05f * a), 1.0f, 0.0f};
+    const CameraFrame f = make_frame(cam);
+    const Cylinder cyl{
+        {20.0f * std::sin(1.7f * a), 5.0f * std::sin(0.9f * a), -20.0f * std::cos(0.6f * a)},
+        1.0f + 0.5f * std::sin(a),
+        4.0f};
+    const float c = bounding_c(cyl);
+    float expected = 0.0f;
+    if (in_view(f, cyl.centre, c)) {
+      ++in_view_count;
+      const glm::vec3 to = cyl.centre - f.position;
+      const float d = glm::length(to);
+      const float alpha = apparent_size(2.0f * cyl.radius, cyl.height, d, f.tan_half_h, f.cr);
+      const float front = std::clamp(f.near_m / d, 0.0f, 1.0f);
+      const float theta = horizontal_angle(f.vf, f.vu, to / d);
+      const float centring = std::clamp((f.hfov - 2.0f * theta) / f.hfov, 0.0f, 1.0f);
+      expected = (cfg.ks * alpha + cfg.kf * front + cfg.kc * centring) / (cfg.ks + cfg.kf + cfg.kc);
+    }
+    EXPECT_NEAR(view_importance(cfg, f, cyl), expected, 2e-5f) << "i=" << i;
+  }
+  EXPECT_GT(in_view_count, 200);  // the sample covers objects in view, not only culled ones
 }
 
 TEST(ImpostorImportance, InViewUsesTheBoundingSphere) {
