@@ -18,6 +18,28 @@ glm::quat orientation(const CameraFrame& f) {
 
 }  // namespace
 
+namespace importance_detail {
+
+float in_view_importance(const Config& cfg, const CameraFrame& cam, const Cylinder& cyl,
+                         glm::vec3 to, float x, float z) {
+  const float len = glm::length(to);
+  const float d = std::max(len, 1e-9f);
+  const float alpha = apparent_size(2.0f * cyl.radius, cyl.height, d, cam.tan_half_h, cam.cr);
+  const float front = clamp01(cam.near_m / d);
+  // theta = horizontal_angle(vf, vu, to/len) without normalising anything: in the orthonormal
+  // camera frame, `to` projected onto the plane orthogonal to vu is (x, z), so
+  // cos(theta) = z / |(x, z)|. As there, no horizontal part (or a degenerate or non-finite
+  // `to`: both comparisons fail) gives 0.
+  const float hyp = std::sqrt(x * x + z * z);
+  const float theta = len > 1e-12f && hyp > 1e-9f * len ? safe_acos(z / hyp) : 0.0f;
+  const float centring = clamp01((cam.hfov - 2.0f * theta) / cam.hfov);
+  const float wsum = cfg.ks + cfg.kf + cfg.kc;
+  if (!(wsum > 0.0f)) return 0.0f;
+  return clamp01((cfg.ks * alpha + cfg.kf * front + cfg.kc * centring) / wsum);
+}
+
+}  // namespace importance_detail
+
 Camera secondary_view(const Camera& prev, const Camera& now, float k) {
   Camera s = now;
   if (!std::isfinite(k) || k <= 0.0f) return s;

@@ -90,30 +90,24 @@ inline bool in_view(const CameraFrame& cam, glm::vec3 centre, float c) {
   return importance_detail::in_view_to(cam, centre - cam.position, c);
 }
 
+namespace importance_detail {
+// view_importance_from() past the frustum test: (x, z) are the centre's camera-space
+// coordinates along vr and vf. Out of line on purpose: most objects fail the frustum test, and
+// that part is small enough to inline into the caller's loop.
+float in_view_importance(const Config& cfg, const CameraFrame& cam, const Cylinder& cyl,
+                         glm::vec3 to, float x, float z);
+}  // namespace importance_detail
+
 inline float view_importance_from(const Config& cfg, const CameraFrame& cam, const Cylinder& cyl,
                                   float c, glm::vec3 to) {
-  using importance_detail::clamp01;
-  // in_view(), keeping the camera-space coordinates (x, y, z) of the centre for theta.
+  // in_view(), keeping the camera-space coordinates (x, z) of the centre for theta.
   const float z = glm::dot(to, cam.vf);
   if (z + c < cam.near_m) return 0.0f;
   const float x = glm::dot(to, cam.vr);
   if (std::abs(x) - z * cam.tan_half_h > c * cam.side_norm_h) return 0.0f;
   const float y = glm::dot(to, cam.vu);
   if (std::abs(y) - z * cam.tan_half_v > c * cam.side_norm_v) return 0.0f;
-  const float len = glm::length(to);
-  const float d = std::max(len, 1e-9f);
-  const float alpha = apparent_size(2.0f * cyl.radius, cyl.height, d, cam.tan_half_h, cam.cr);
-  const float front = clamp01(cam.near_m / d);
-  // theta = horizontal_angle(vf, vu, to/len) without normalising anything: in the orthonormal
-  // camera frame, `to` projected onto the plane orthogonal to vu is (x, z), so
-  // cos(theta) = z / |(x, z)|. As there, no horizontal part (or a degenerate or non-finite
-  // `to`: both comparisons fail) gives 0.
-  const float hyp = std::sqrt(x * x + z * z);
-  const float theta = len > 1e-12f && hyp > 1e-9f * len ? safe_acos(z / hyp) : 0.0f;
-  const float centring = clamp01((cam.hfov - 2.0f * theta) / cam.hfov);
-  const float wsum = cfg.ks + cfg.kf + cfg.kc;
-  if (!(wsum > 0.0f)) return 0.0f;
-  return clamp01((cfg.ks * alpha + cfg.kf * front + cfg.kc * centring) / wsum);
+  return importance_detail::in_view_importance(cfg, cam, cyl, to, x, z);
 }
 
 inline float view_importance(const Config& cfg, const CameraFrame& cam, const Cylinder& cyl) {

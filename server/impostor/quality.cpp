@@ -54,13 +54,6 @@ float lod_quality(int lod, float step) {
   return clamp01(std::pow(clamp01(step), static_cast<float>(lod)));
 }
 
-float optimal_texels(float screen_px, float wi, float d, float tan_half_fov) {
-  const float ws = 2.0f * std::max(d, 1e-9f) * std::max(tan_half_fov, 1e-9f);
-  const float r = screen_px * wi / ws;
-  if (!std::isfinite(r)) return 1e9f;
-  return std::clamp(r, 0.0f, 1e9f);
-}
-
 float gamma_res(float ri, float ri_star, float rmax) {
   if (!(ri_star > 0.0f)) return 1.0f;  // nothing to resolve
   if (ri >= ri_star || ri >= rmax) return 1.0f;

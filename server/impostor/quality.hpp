@@ -39,7 +39,7 @@ float gamma_lod(float lod_quality);
 float lod_quality(int lod, float step);
 
 // Eq 5.15-5.16: the optimal texel count ri* = rs*wi/ws with ws = 2 d tan(FOV/2), capped at 1e9.
-float optimal_texels(float screen_px, float wi, float d, float tan_half_fov);
+inline float optimal_texels(float screen_px, float wi, float d, float tan_half_fov);
 
 // Eq 5.18: (ri/ri*)^2 if ri < ri* and ri < rmax, else 1.
 float gamma_res(float ri, float ri_star, float rmax);
@@ -87,6 +87,14 @@ inline float view_angle(glm::vec3 a, glm::vec3 b) {
     return s + s * s * s * (1.0f / 6.0f);
   }
   return safe_acos(dot);
+}
+
+// Inline: the planner asks for every object of every frame.
+inline float optimal_texels(float screen_px, float wi, float d, float tan_half_fov) {
+  const float ws = 2.0f * std::max(d, 1e-9f) * std::max(tan_half_fov, 1e-9f);
+  const float r = screen_px * wi / ws;
+  if (!std::isfinite(r)) return 1e9f;
+  return std::clamp(r, 0.0f, 1e9f);
 }
 
 // Inline: the planner adds every object of every frame.
