@@ -70,24 +70,6 @@ EntryId Cache::make_id(std::uint32_t index) const {
   return (slots_[index].generation << kIndexBits) | index;
 }
 
-const Cache::Slot* Cache::slot_of(EntryId id) const {
-  if (id == kNoEntry) return nullptr;
-  const std::uint32_t index = id & kIndexMask;
-  if (index >= slots_.size()) return nullptr;
-  const Slot& s = slots_[index];
-  if (!s.live || (id >> kIndexBits) != s.generation) return nullptr;
-  return &s;
-}
-
-bool Cache::valid(EntryId id) const {
-  return slot_of(id) != nullptr;
-}
-
-const CacheEntry* Cache::get(EntryId id) const {
-  const Slot* s = slot_of(id);
-  return s ? &s->e : nullptr;
-}
-
 // Bins: latitude bands uniform in y = sin(elevation) (equal area), longitude sectors uniform in
 // the diamond angle of (x, z). Both are monotonic in the true angles, so a query's angular
 // window maps to a contiguous range of bands and a (wrapping) range of sectors, without trig.
@@ -130,7 +112,8 @@ void Cache::for_each_candidate(const FitQuery& q, float cos_k, float sin_k, F&& 
     // Rotate the horizontal direction by -/+ daz (in the same (x, z) order as diamond()).
     const int lo = sector_of(hx * c - hz * s, hz * c + hx * s);
     const int hi = sector_of(hx * c + hz * s, hz * c - hx * s);
-    count = (hi - lo + az_bins_) % az_bins_ + 1;
+    // (hi - lo) mod az_bins_, + 1, without an integer division (both are in [0, az_bins_)).
+    count = hi - lo < 0 ? hi - lo + az_bins_ + 1 : hi - lo + 1;
     a0 = lo;
     if (count > az_bins_) count = az_bins_;
   }
@@ -157,9 +140,8 @@ void Cache::for_each_candidate(const FitQuery& q, float cos_k, float sin_k, F&& 
   }
 }
 
-Cache::Prepared Cache::prepare(const FitQuery& q) const {
+inline Cache::Prepared Cache::prepare(const FitQuery& q) const {
   Prepared p;
-  p.inv_ri_star = q.ri_star > 0.0f ? 1.0f / q.ri_star : 0.0f;
   p.c = std::max(q.c, 0.0f);
   p.c_lo = p.c * (1.0f + 1e-4f);
   p.persp_ok = std::isfinite(q.distance) && q.distance > p.c_lo;
@@ -168,7 +150,7 @@ Cache::Prepared Cache::prepare(const FitQuery& q) const {
 }
 
 // Equation 5.8 over 5.9/5.12/5.14/5.18, written out for speed; agrees with object_quality().
-float Cache::base_quality(const CacheEntry& e, const FitQuery& q, const Prepared& p) const {
+inline float Cache::base_quality(const CacheEntry& e, const FitQuery& q, const Prepared& p) const {
   float persp = 0.0f;
   if (p.persp_ok && e.distance > p.c_lo) {
     const float err = p.c > 0.0f ? std::abs(p.p_o - e.distance * p.c / (e.distance - p.c)) : 0.0f;
@@ -176,13 +158,16 @@ float Cache::base_quality(const CacheEntry& e, const FitQuery& q, const Prepared
   }
   const float t = static_cast<float>(e.texels);
   float res = 1.0f;
-  if (t < q.ri_star && t < static_cast<float>(max_texels()))
-    res = (t * p.inv_ri_star) * (t * p.inv_ri_star);
+  if (t < q.ri_star && t < static_cast<float>(max_texels())) {
+    // Only here (rare: the entry is smaller than needed) is 1/ri* wanted, so not in prepare().
+    const float inv_ri_star = q.ri_star > 0.0f ? 1.0f / q.ri_star : 0.0f;
+    res = (t * inv_ri_star) * (t * inv_ri_star);
+  }
   return w_persp_ * persp + w_lod_ * e.lod_quality + w_res_ * res;
 }
 
-float Cache::evaluate(const CacheEntry& e, const FitQuery& q, const Prepared& p,
-                      float to_beat) const {
+inline float Cache::evaluate(const CacheEntry& e, const FitQuery& q, const Prepared& p,
+                             float to_beat) const {
   const float dot = glm::dot(q.vo, e.dir_model);
   if (!(dot > cos_k_) || !(dot > 0.0f)) return 0.0f;  // outside k_dir: gamma_dir = 0, unusable
   const float base = base_quality(e, q, p);
@@ -269,19 +254,6 @@ float Cache::usage_of(const Slot& s) const {
 float Cache::usage(EntryId id) const {
   const Slot* s = slot_of(id);
   return s ? usage_of(*s) : 0.0f;
-}
-
-void Cache::protect(EntryId id) {
-  if (slot_of(id)) slots_[id & kIndexMask].protected_frame = frame_ + 1;
-}
-
-bool Cache::is_protected(EntryId id) const {
-  const Slot* s = slot_of(id);
-  return s && s->protected_frame == frame_ + 1;
-}
-
-void Cache::touch(EntryId id) {
-  if (slot_of(id)) slots_[id & kIndexMask].e.n_this += 1.0f;
 }
 
 void Cache::end_frame() {

@@ -150,7 +150,6 @@ class Cache {
   [[nodiscard]] const Slot* slot_of(EntryId id) const;
   [[nodiscard]] float usage_of(const Slot& s) const;
   struct Prepared {  // per-query constants of the quality evaluation
-    float inv_ri_star = 0.0f;
     float c = 0.0f;
     float c_lo = 0.0f;
     float p_o = 0.0f;
@@ -197,5 +196,38 @@ class Cache {
   std::uint64_t frame_ = 0;
   mutable CacheStats stats_;
 };
+
+// --- inline: called for every object every frame (planner analysis and assignment).
+
+inline const Cache::Slot* Cache::slot_of(EntryId id) const {
+  if (id == kNoEntry) return nullptr;
+  const std::uint32_t index = id & kIndexMask;
+  if (index >= slots_.size()) return nullptr;
+  const Slot& s = slots_[index];
+  if (!s.live || (id >> kIndexBits) != s.generation) return nullptr;
+  return &s;
+}
+
+inline bool Cache::valid(EntryId id) const {
+  return slot_of(id) != nullptr;
+}
+
+inline const CacheEntry* Cache::get(EntryId id) const {
+  const Slot* s = slot_of(id);
+  return s ? &s->e : nullptr;
+}
+
+inline void Cache::protect(EntryId id) {
+  if (slot_of(id)) slots_[id & kIndexMask].protected_frame = frame_ + 1;
+}
+
+inline bool Cache::is_protected(EntryId id) const {
+  const Slot* s = slot_of(id);
+  return s && s->protected_frame == frame_ + 1;
+}
+
+inline void Cache::touch(EntryId id) {
+  if (slot_of(id)) slots_[id & kIndexMask].e.n_this += 1.0f;
+}
 
 }  // namespace canopy::impostor

@@ -74,7 +74,9 @@ Planner::Planner(const Config& cfg, Cache& shared)
 }
 
 Planner::Planner(const Config& cfg)
-    : cfg_(cfg.resolved()), cost_(cfg_), own_cache_(std::make_unique<Cache>(cfg_)),
+    : cfg_(cfg.resolved()),
+      cost_(cfg_),
+      own_cache_(std::make_unique<Cache>(cfg_)),
       cache_(*own_cache_) {
   init_lod_defaults();
 }
@@ -111,10 +113,15 @@ void Planner::reset(Device& dev) {
   last_carry_out_ = 0.0f;
 }
 
-Planner::ObjState* Planner::state_of(std::uint32_t object) {
+// Called twice per object per frame: the common case (state exists) stays small enough to inline.
+inline Planner::ObjState* Planner::state_of(std::uint32_t object) {
+  if (object < states_.size() && object < kMaxObjects) return &states_[object];
+  return grow_states(object);
+}
+
+Planner::ObjState* Planner::grow_states(std::uint32_t object) {
   if (object >= kMaxObjects) return nullptr;
-  if (object >= states_.size())
-    states_.resize(std::max<std::size_t>(object + 1, states_.size() * 2));
+  states_.resize(std::max<std::size_t>(object + 1, states_.size() * 2));
   return &states_[object];
 }
 
@@ -155,8 +162,11 @@ void Planner::analyse_one(const VisibleObject& o, Work& w) {
   } else {
     w.vo = world_to_model(vo_world, yaw);
   }
-  const float g1 = view_importance(cfg_, cam_, cyl);
-  const float g2 = sec_differs_ ? view_importance(cfg_, sec_cam_, cyl) : g1;
+  // c and the primary view's vector to the object are known already (-to_viewer is exact).
+  const float g1 = view_importance_from(cfg_, cam_, cyl, w.c, -to_viewer);
+  const float g2 =
+      sec_differs_ ? view_importance_from(cfg_, sec_cam_, cyl, w.c, cyl.centre - sec_cam_.position)
+                   : g1;
   const float rnd =
       cfg_.wr > 0.0f ? random01(static_cast<std::uint64_t>(cfg_.seed), frame_, o.object) : 0.0f;
   w.tau = importance(cfg_, g1, g2, rnd);
@@ -198,7 +208,8 @@ void Planner::finish_analysis(Work& w, const ObjState* st) {
   }
   w.est_ms = draw_cost(r, w.o->model);
   if (!st || st->last_frame + 1 != frame_) return;
-  if (st->cur.kind == Kind::impostor) cache_.protect(st->cur.entry);
+  // (protect() is idempotent; the shown impostor is usually the fit protected above)
+  if (st->cur.kind == Kind::impostor && st->cur.entry != r.entry) cache_.protect(st->cur.entry);
   if (st->prev.kind == Kind::impostor) cache_.protect(st->prev.entry);
   if (st->prev.kind != Kind::none &&
       now_ms_ - st->since_ms < static_cast<double>(cfg_.transition_ms)) {
@@ -408,7 +419,12 @@ void Planner::execute_bakes(Device& dev) {
       ++plan_.failed_bakes;
       continue;
     }
-    const CacheEntry& e = *cache_.get(id);
+    const CacheEntry* inserted = cache_.get(id);
+    if (!inserted) {  // cannot happen (insert returned it), but never dereference null
+      ++plan_.failed_bakes;
+      continue;
+    }
+    const CacheEntry& e = *inserted;
     BakeRequest req;
     req.entry = id;
     req.object = w.o->object;
@@ -446,20 +462,21 @@ void Planner::execute_bakes(Device& dev) {
 
 // After the bakes: an object on a re-rendered impostor takes the new one if it fits it better
 // (else keeps the best old one); an object with none may find one of this frame's new ones.
-void Planner::rematch(Work& w) const {
+inline void Planner::rematch(Work& w) const {
   if (bakes_this_frame_ == 0 || w.critical || w.baked) return;
-  const FitQuery q = query_of(w);
   if (w.fit.id == kNoEntry) {
+    const FitQuery q = query_of(w);
     for (EntryId nid : fresh_entries_) {
       const float qn = cache_.quality_of(nid, q);
       if (qn > w.fit.quality) w.fit = Fit{nid, qn};
     }
     return;
   }
+  // Usually nothing was re-rendered for this object's impostor: check that before anything else.
   const std::uint32_t idx = cache_.index_of(w.fit.id);
   if (idx >= replacement_stamp_.size() || replacement_stamp_[idx] != frame_) return;
   const EntryId nid = entry_replacement_[idx];
-  const float qn = cache_.quality_of(nid, q);
+  const float qn = cache_.quality_of(nid, query_of(w));
   if (qn > w.fit.quality) w.fit = Fit{nid, qn};
 }
 
@@ -486,7 +503,7 @@ void Planner::assign() {
     } else if (w.fit.id != kNoEntry) {
       rep = {Kind::impostor, 0, w.fit.id};
       d.quality = w.fit.quality;
-      d.render_dir_model = cache_.get(w.fit.id)->dir_model;
+      if (const CacheEntry* e = cache_.get(w.fit.id)) d.render_dir_model = e->dir_model;
       cache_.touch(w.fit.id);
       ++plan_.impostors;
     } else {

@@ -20,16 +20,6 @@ float projected(float d, float c) {
 
 }  // namespace
 
-float view_angle(glm::vec3 a, glm::vec3 b) {
-  const float dot = glm::dot(a, b);
-  if (dot > 0.9999f) {
-    // Tiny angles: acos(dot ~ 1) loses digits; asin(|a x b|) ~ s + s^3/6 is exact here.
-    const float s = glm::length(glm::cross(a, b));
-    return s + s * s * s * (1.0f / 6.0f);
-  }
-  return safe_acos(dot);
-}
-
 float gamma_dir(glm::vec3 vo, glm::vec3 vr, float k_rad) {
   const float dot = glm::dot(vo, vr);
   if (!(dot > 0.0f) || !(k_rad > 0.0f)) return 0.0f;
@@ -64,13 +54,6 @@ float lod_quality(int lod, float step) {
   return clamp01(std::pow(clamp01(step), static_cast<float>(lod)));
 }
 
-float optimal_texels(float screen_px, float wi, float d, float tan_half_fov) {
-  const float ws = 2.0f * std::max(d, 1e-9f) * std::max(tan_half_fov, 1e-9f);
-  const float r = screen_px * wi / ws;
-  if (!std::isfinite(r)) return 1e9f;
-  return std::clamp(r, 0.0f, 1e9f);
-}
-
 float gamma_res(float ri, float ri_star, float rmax) {
   if (!(ri_star > 0.0f)) return 1.0f;  // nothing to resolve
   if (ri >= ri_star || ri >= rmax) return 1.0f;
@@ -85,17 +68,6 @@ float object_quality(const Config& cfg, const Aspects& a) {
   const float s = cfg.w_dir * clamp01(a.dir) + cfg.w_persp * clamp01(a.persp) +
                   cfg.w_lod * clamp01(a.lod) + cfg.w_res * clamp01(a.res);
   return clamp01(s / wsum);
-}
-
-void SceneQuality::add(float q, float imp) {
-  q = clamp01(q);
-  imp = clamp01(imp);
-  weighted_ += static_cast<double>(q) * static_cast<double>(imp);
-  weights_ += static_cast<double>(imp);
-  plain_ += static_cast<double>(q);
-  qmin_ = n_ == 0 ? q : std::min(qmin_, q);
-  qmax_ = n_ == 0 ? q : std::max(qmax_, q);
-  ++n_;
 }
 
 float SceneQuality::value(const Config& cfg) const {

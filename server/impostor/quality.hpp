@@ -7,14 +7,18 @@
 // Does NOT: look anything up (see cache.hpp). Thread-safety: pure functions.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
+#include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 
 #include "impostor/config.hpp"
+#include "impostor/geometry.hpp"
 
 namespace canopy::impostor {
 
 // The angle between two unit vectors (radians), accurate also when it is tiny; never NaN.
-float view_angle(glm::vec3 a, glm::vec3 b);
+inline float view_angle(glm::vec3 a, glm::vec3 b);
 
 // Eq 5.9: 1 - acos(vo.vr)/k if vo.vr > 0 and acos(vo.vr) < k, else 0 (k in radians; vo.vr
 // clamped to [-1,1]).
@@ -35,7 +39,7 @@ float gamma_lod(float lod_quality);
 float lod_quality(int lod, float step);
 
 // Eq 5.15-5.16: the optimal texel count ri* = rs*wi/ws with ws = 2 d tan(FOV/2), capped at 1e9.
-float optimal_texels(float screen_px, float wi, float d, float tan_half_fov);
+inline float optimal_texels(float screen_px, float wi, float d, float tan_half_fov);
 
 // Eq 5.18: (ri/ri*)^2 if ri < ri* and ri < rmax, else 1.
 float gamma_res(float ri, float ri_star, float rmax);
@@ -67,5 +71,42 @@ class SceneQuality {
   float qmax_ = 0.0f;
   int n_ = 0;
 };
+
+namespace quality_detail {
+inline float clamp01(float v) {
+  return std::isfinite(v) ? std::clamp(v, 0.0f, 1.0f) : 0.0f;
+}
+}  // namespace quality_detail
+
+// Inline: the cache evaluates it for every candidate impostor, every object, every frame.
+inline float view_angle(glm::vec3 a, glm::vec3 b) {
+  const float dot = glm::dot(a, b);
+  if (dot > 0.9999f) {
+    // Tiny angles: acos(dot ~ 1) loses digits; asin(|a x b|) ~ s + s^3/6 is exact here.
+    const float s = glm::length(glm::cross(a, b));
+    return s + s * s * s * (1.0f / 6.0f);
+  }
+  return safe_acos(dot);
+}
+
+// Inline: the planner asks for every object of every frame.
+inline float optimal_texels(float screen_px, float wi, float d, float tan_half_fov) {
+  const float ws = 2.0f * std::max(d, 1e-9f) * std::max(tan_half_fov, 1e-9f);
+  const float r = screen_px * wi / ws;
+  if (!std::isfinite(r)) return 1e9f;
+  return std::clamp(r, 0.0f, 1e9f);
+}
+
+// Inline: the planner adds every object of every frame.
+inline void SceneQuality::add(float q, float imp) {
+  q = quality_detail::clamp01(q);
+  imp = quality_detail::clamp01(imp);
+  weighted_ += static_cast<double>(q) * static_cast<double>(imp);
+  weights_ += static_cast<double>(imp);
+  plain_ += static_cast<double>(q);
+  qmin_ = n_ == 0 ? q : std::min(qmin_, q);
+  qmax_ = n_ == 0 ? q : std::max(qmax_, q);
+  ++n_;
+}
 
 }  // namespace canopy::impostor
