@@ -78,17 +78,24 @@ layout(location = 0) in vec3 a_pos;
 layout(location = 1) in vec3 a_normal;
 uniform mat4 u_view_proj;
 uniform vec2 u_shadow_scale;  // 1 / metres covered by the shadow texture (0: none)
+uniform vec3 u_eye;
 out vec3 v_normal;
 out vec2 v_shadow_uv;
+out float v_shadow_lod;
 void main() {
   v_normal = a_normal;
   v_shadow_uv = a_pos.xz * u_shadow_scale + 0.5;
+  // Mip level from distance (one level per doubling beyond 20 m, at least 1): explicit, so the
+  // fragment shader reads one bilinear level without derivatives (trilinear with derivatives
+  // cost about 0.5 ms per 800x600 frame of ground on llvmpipe, this about nothing).
+  v_shadow_lod = clamp(log2(max(length(a_pos - u_eye), 1.0) / 20.0) + 1.0, 1.0, 6.0);
   gl_Position = u_view_proj * vec4(a_pos, 1.0);
 })";
 
 constexpr const char* kTerrainFragment = R"(#version 450 core
 in vec3 v_normal;
 in vec2 v_shadow_uv;
+in float v_shadow_lod;
 uniform sampler2D u_shadow;
 uniform int u_has_shadow;
 out vec4 o_colour;
@@ -96,7 +103,7 @@ void main() {
   vec3 n = normalize(v_normal);
   vec3 ground = vec3(0.30, 0.27, 0.17);
   // Under a crown the direct light (0.6 n.y) is blocked by the covered fraction; sky light stays.
-  float lit = u_has_shadow == 1 ? 1.0 - 0.85 * texture(u_shadow, v_shadow_uv).a : 1.0;
+  float lit = u_has_shadow == 1 ? 1.0 - 0.85 * textureLod(u_shadow, v_shadow_uv, v_shadow_lod).a : 1.0;
   o_colour = vec4(ground * (0.45 + 0.6 * max(n.y, 0.0) * lit), 1.0);
 })";
 
@@ -174,6 +181,7 @@ void ForestRenderer::begin_target(GLuint fbo, int width, int height, const glm::
   glDepthFunc(GL_LESS);
   glDisable(GL_BLEND);
   view_proj_ = proj * view;
+  eye_ = glm::vec3(glm::inverse(view)[3]);
   triangles_ = 0;
 }
 
@@ -187,6 +195,7 @@ void ForestRenderer::draw_terrain(const GpuTerrain& terrain) {
   glUniform2f(glGetUniformLocation(terrain_prog_, "u_shadow_scale"), scale.x, scale.y);
   glUniform1i(glGetUniformLocation(terrain_prog_, "u_has_shadow"), shadow ? 1 : 0);
   glUniform1i(glGetUniformLocation(terrain_prog_, "u_shadow"), 1);
+  glUniform3fv(glGetUniformLocation(terrain_prog_, "u_eye"), 1, glm::value_ptr(eye_));
   if (shadow) glBindTextureUnit(1, terrain.shadow());
   glEnable(GL_CULL_FACE);
   glBindVertexArray(terrain.vao());
@@ -249,7 +258,7 @@ bool ForestRenderer::render_ground_shadow(GpuTerrain& terrain, glm::vec2 size,
   while ((texels >> levels) > 0) ++levels;
   glCreateTextures(GL_TEXTURE_2D, 1, &terrain.shadow_);
   glTextureStorage2D(terrain.shadow_, levels, GL_RGBA8, texels, texels);
-  glTextureParameteri(terrain.shadow_, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
+  glTextureParameteri(terrain.shadow_, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_NEAREST);
   glTextureParameteri(terrain.shadow_, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
   glTextureParameteri(terrain.shadow_, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
   glTextureParameteri(terrain.shadow_, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);

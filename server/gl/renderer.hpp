@@ -97,7 +97,8 @@ class ForestRenderer {
   void draw_terrain(const GpuTerrain& terrain);
   // Tree shadows on the ground under the fixed light from straight above: the batches seen
   // orthographically from above, over `size` metres centred on the origin, into a
-  // texels x texels coverage texture (mipmapped, so the ground samples a soft shadow) that
+  // texels x texels coverage texture (mipmapped: the ground reads one level picked by distance,
+  // at least level 1, a soft shadow) that
   // draw_terrain then darkens the ground with. Static scene, fixed light: done once.
   bool render_ground_shadow(GpuTerrain& terrain, glm::vec2 size, std::span<const TreeBatch> batches,
                             int texels, std::string& error);
@@ -111,6 +112,7 @@ class ForestRenderer {
   GLuint instance_buf_ = 0;
   size_t instance_cap_ = 0;
   glm::mat4 view_proj_{1.0f};
+  glm::vec3 eye_{0.0f};  // camera position of the current target (for distance-based LODs)
   size_t triangles_ = 0;
   TreeShading shading_;
   std::vector<InstanceGPU> staging_;
