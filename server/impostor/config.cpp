@@ -40,7 +40,7 @@ const std::vector<Field>& fields() {
       {"initial_quad_ms", &Config::initial_quad_ms, 0.002, false, 1e-9, 1e6},
       {"w_dir", &Config::w_dir, 1.0, false, 0.0, kBig},
       {"w_persp", &Config::w_persp, 0.5, true, 0.0, kBig},
-      {"w_lod", &Config::w_lod, 0.5, true, 0.0, kBig},
+      {"w_lod", &Config::w_lod, 1.0, true, 0.0, kBig},
       {"w_res", &Config::w_res, 0.5, true, 0.0, kBig},
       {"k_dir_deg", &Config::k_dir_deg, 20.0, false, 0.1, 180.0},
       {"k_persp", &Config::k_persp, 1.0, false, 1e-6, 1e6},

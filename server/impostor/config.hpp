@@ -45,7 +45,7 @@ struct Config {
   // --- quality, eq 5.7-5.18 ---------------------------------------------------------------
   float w_dir = 0;             // weight of the view-direction aspect (5.9)    (default 1)
   float w_persp = 0;           // weight of the perspective aspect (5.12) [off] (default 0.5)
-  float w_lod = 0;             // weight of the LOD aspect (5.14) [off]         (default 0.5)
+  float w_lod = 0;             // weight of the LOD aspect (5.14) [off]         (default 1)
   float w_res = 0;             // weight of the resolution aspect (5.18) [off]  (default 0.5)
   float k_dir_deg = 0;         // largest tolerated view-direction angle, degrees (default 20)
   float k_persp = 0;           // largest tolerated perspective error, metres     (default 1)

@@ -52,11 +52,12 @@ TEST(ImpostorCache, BestFitQualityByHand) {
   ASSERT_NE(id, kNoEntry);
   EXPECT_EQ(dev.count(RecordingDevice::Op::allocate), 1u);
   // Query 10 degrees off at do = 10 (dr = 20), c = 2, ri* = 20 <= 32 texels:
-  // dir 0.5, persp 0.722222, lod 1, res 1 -> (0.5 + 0.361111 + 0.5 + 0.5)/2.5 = 0.744444.
+  // dir 0.5, persp 0.722222, lod 1, res 1, weights 1, 0.5, 1, 0.5:
+  // (0.5 + 0.361111 + 1 + 0.5)/3 = 0.787037.
   const FitQuery q{0, yawed(10), 10.0f, 2.0f, 20.0f};
   const Fit f = cache.best_fit(q);
   EXPECT_EQ(f.id, id);
-  EXPECT_NEAR(f.quality, 0.744444f, 1e-4f);
+  EXPECT_NEAR(f.quality, 0.787037f, 1e-4f);
   // 25 degrees off is beyond k_dir = 20: no usable fit.
   EXPECT_EQ(cache.best_fit({0, yawed(25), 10.0f, 2.0f, 20.0f}).id, kNoEntry);
   // Another model never matches.
@@ -240,17 +241,17 @@ TEST(ImpostorCache, HintMarginIsHysteresis) {
   Cache cache;
   const EntryId a = cache.insert(dev, entry(yawed(0)));
   const EntryId b = cache.insert(dev, entry(yawed(4)));
-  // Query at 3 degrees, do = dr = 20, ri* small: q = (w_dir*(1 - angle/20) + 1.5)/2.5.
-  // a: 3 degrees -> (0.85 + 1.5)/2.5 = 0.94; b: 1 degree -> (0.95 + 1.5)/2.5 = 0.98.
+  // Query at 3 degrees, do = dr = 20, ri* small: q = (w_dir*(1 - angle/20) + 2)/3.
+  // a: 3 degrees -> (0.85 + 2)/3 = 0.95; b: 1 degree -> (0.95 + 2)/3 = 0.983333.
   FitQuery q{0, yawed(3), 20.0f, 2.0f, 20.0f};
   EXPECT_EQ(cache.best_fit(q).id, b);
   q.hint = a;
   EXPECT_EQ(cache.best_fit(q).id, b);  // margin 0: the better one wins
-  q.hint_margin = 0.05f;               // 0.98 < 0.94 + 0.05: the hint stays
+  q.hint_margin = 0.05f;               // 0.983 < 0.95 + 0.05: the hint stays
   const Fit kept = cache.best_fit(q);
   EXPECT_EQ(kept.id, a);
-  EXPECT_NEAR(kept.quality, 0.94f, 1e-4f);
-  q.hint_margin = 0.03f;  // 0.98 > 0.97: b wins
+  EXPECT_NEAR(kept.quality, 0.95f, 1e-4f);
+  q.hint_margin = 0.03f;  // 0.983 > 0.98: b wins
   EXPECT_EQ(cache.best_fit(q).id, b);
 }
 

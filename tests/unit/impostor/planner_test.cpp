@@ -397,10 +397,11 @@ TEST(ImpostorPlanner, ThresholdBaseline) {
   // No budget at all, yet every object without an impostor gets one.
   EXPECT_EQ(planner.plan(input(orbit(0), objs, 0.0f), dev).bakes.size(), 4u);
   EXPECT_EQ(planner.plan(input(orbit(0), objs, 0.0f, 16.0), dev).bakes.size(), 0u);
-  // 5 degrees: dir 1 - 5/20 = 0.75, q = (0.75 + 0.5 + 0.5 + 0.5)/2.5 = 0.9, error 0.1 < 0.25.
+  // Weights 1, 0.5, 1, 0.5 (dir, persp, lod, res; sum 3), the other aspects 1.
+  // 5 degrees: dir 1 - 5/20 = 0.75, q = (0.75 + 0.5 + 1 + 0.5)/3 = 0.917, error 0.083 < 0.25.
   EXPECT_EQ(planner.plan(input(orbit(5), objs, 0.0f, 32.0), dev).bakes.size(), 0u);
-  // 15 degrees: dir 0.25, q = 0.7, error 0.3 > 0.25: all four re-rendered.
-  EXPECT_EQ(planner.plan(input(orbit(15), objs, 0.0f, 48.0), dev).bakes.size(), 4u);
+  // 17 degrees: dir 0.15, q = 2.15/3 = 0.717, error 0.283 > 0.25: all four re-rendered.
+  EXPECT_EQ(planner.plan(input(orbit(17), objs, 0.0f, 48.0), dev).bakes.size(), 4u);
 }
 
 TEST(ImpostorPlanner, RoundRobinBaseline) {

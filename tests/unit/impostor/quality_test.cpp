@@ -64,9 +64,9 @@ TEST(ImpostorQuality, ResolutionEq515To518) {
 }
 
 TEST(ImpostorQuality, ObjectQualityEq58) {
-  const Config cfg = Config{}.resolved();  // w = 1, 0.5, 0.5, 0.5 (sum 2.5)
-  // (1*0.5 + 0.5*0.722222 + 0.5*0.6 + 0.5*0.64) / 2.5 = (0.5+0.361111+0.3+0.32)/2.5 = 0.5924444
-  EXPECT_NEAR(object_quality(cfg, {0.5f, 0.722222f, 0.6f, 0.64f}), 0.5924444f, 1e-6f);
+  const Config cfg = Config{}.resolved();  // w = 1, 0.5, 1, 0.5 (sum 3)
+  // (1*0.5 + 0.5*0.722222 + 1*0.6 + 0.5*0.64) / 3 = (0.5+0.361111+0.6+0.32)/3 = 0.5937037
+  EXPECT_NEAR(object_quality(cfg, {0.5f, 0.722222f, 0.6f, 0.64f}), 0.5937037f, 1e-6f);
   EXPECT_FLOAT_EQ(object_quality(cfg, {}), 1.0f);
 }
 
