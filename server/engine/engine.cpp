@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <numeric>
 #include <unordered_map>
 
 
@@ -68,43 +69,33 @@ class GlImpostorDevice final : public impostor::Device {
     auto it = entries_.find(h);
     if (it == entries_.end()) return;
     const GpuForest& gpu = *engine_.gpu_;
-    if (r.model >= gpu.model_count()) {  // a cluster impostor
-      const size_t c = r.model - gpu.model_count();
-      if (c >= engine_.clusters_.size()) return;
+    gl::BakeInput in;
+    in.eye = r.eye_world;
+    const bool cluster = r.model >= gpu.model_count();
+    const size_t c = cluster ? r.model - gpu.model_count() : 0;
+    if (cluster && c >= engine_.clusters_.size()) return;
+    int lod = 0;
+    std::vector<std::vector<gl::InstanceGPU>> storage;
+    std::vector<gl::TreeBatch> batches;
+    if (cluster) {  // all its trees at their coarsest LOD, in one impostor
       const Engine::ClusterObject& cl = engine_.clusters_[c];
-      std::vector<std::vector<gl::InstanceGPU>> per_model(gpu.model_count());
-      for (uint32_t i : cl.members) {
-        gl::InstanceGPU inst = gpu.instance(i);
-        inst.alpha = 1.0f;
-        per_model[engine_.forest_.instances()[i].model].push_back(inst);
-      }
-      std::vector<gl::TreeBatch> batches;
-      for (uint32_t m = 0; m < gpu.model_count(); ++m)
-        if (!per_model[m].empty()) batches.push_back({&gpu.mesh(m, gpu.lod_count(m) - 1), per_model[m]});
-      gl::BakeInput in;
-      in.eye = r.eye_world;
+      batches = gpu.coarsest_batches(cl.members, storage);
       in.instance = cl.pseudo;
       in.radius = cl.radius;
       in.height = cl.height;
-      const double t0 = now_ms();
-      if (timer) timer->begin({kBake, r.model, 0, 1});
-      it->second.quad = engine_.atlas_.bake(engine_.renderer_, batches, in, it->second.slot);
-      if (timer) timer->end();
-      bake_cpu_ms += now_ms() - t0;
-      ++bakes;
-      return;
+    } else {
+      const treegen::Bounds& b = engine_.forest_.models()[r.model].tree.bounds;
+      lod = std::clamp(r.lod, 0, gpu.lod_count(r.model) - 1);
+      in.instance = gpu.instance(r.object);
+      in.radius = b.radius;
+      in.height = b.height;
+      in.hull = engine_.forest_.models()[r.model].hull;
     }
-    const treegen::Bounds& b = engine_.forest_.models()[r.model].tree.bounds;
-    const int lod = std::clamp(r.lod, 0, gpu.lod_count(r.model) - 1);
-    gl::BakeInput in;
-    in.eye = r.eye_world;
-    in.instance = gpu.instance(r.object);
-    in.radius = b.radius;
-    in.height = b.height;
-    in.hull = engine_.forest_.models()[r.model].hull;
     const double t0 = now_ms();
     if (timer) timer->begin({kBake, r.model, uint32_t(lod), 1});
-    it->second.quad = engine_.atlas_.bake(engine_.renderer_, gpu.mesh(r.model, lod), in, it->second.slot);
+    it->second.quad = cluster ? engine_.atlas_.bake(engine_.renderer_, batches, in, it->second.slot)
+                              : engine_.atlas_.bake(engine_.renderer_, gpu.mesh(r.model, lod), in,
+                                                    it->second.slot);
     if (timer) timer->end();
     bake_cpu_ms += now_ms() - t0;
     ++bakes;
@@ -142,12 +133,10 @@ bool Engine::init(const impostor::Config& cfg, std::string& error) {
   const auto& terrain_spec = forest_.layout().spec.terrain;
   if (terrain_spec && terrain_spec->shadows && gpu_->terrain()) {
     // Every tree at its coarsest LOD, once: the light is fixed and the scene static.
-    std::vector<std::vector<gl::InstanceGPU>> per_model(gpu_->model_count());
-    for (uint32_t i = 0; i < forest_.instances().size(); ++i)
-      per_model[forest_.instances()[i].model].push_back(gpu_->instance(i));
-    std::vector<gl::TreeBatch> batches;
-    for (uint32_t m = 0; m < gpu_->model_count(); ++m)
-      batches.push_back({&gpu_->mesh(m, gpu_->lod_count(m) - 1), per_model[m]});
+    std::vector<uint32_t> all(forest_.instances().size());
+    std::iota(all.begin(), all.end(), 0u);
+    std::vector<std::vector<gl::InstanceGPU>> storage;
+    const std::vector<gl::TreeBatch> batches = gpu_->coarsest_batches(all, storage);
     if (!renderer_.render_ground_shadow(*gpu_->terrain(), terrain_spec->size, batches,
                                         kGroundShadowTexels, error))
       return false;
@@ -156,12 +145,10 @@ bool Engine::init(const impostor::Config& cfg, std::string& error) {
   // The atlas's layers are squares of the largest size class; a budget too small for two of
   // them (plus the bake depth buffer) lowers the largest class until they fit, so a small
   // cache_mb still caches impostors, at lower resolution.
-  const auto layer_bytes = [](int texels) {
-    return 2 * gl::ImpostorAtlas::slot_bytes(texels) + size_t(texels) * size_t(texels) * 4;
-  };
+  const auto two_layers = [](int texels) { return gl::ImpostorAtlas::layers_bytes(texels, 2); };
   const size_t budget = size_t(cache_->budget_bytes());
-  if (budget > 0 && layer_bytes(cfg_.max_texels) > budget) {
-    while (cfg_.max_texels > cfg_.min_texels && layer_bytes(cfg_.max_texels) > budget)
+  if (budget > 0 && two_layers(cfg_.max_texels) > budget) {
+    while (cfg_.max_texels > cfg_.min_texels && two_layers(cfg_.max_texels) > budget)
       cfg_.max_texels /= 2;
     cache_ = std::make_unique<impostor::Cache>(cfg_);
   }
@@ -286,39 +273,31 @@ void Engine::draw_planned(View& view, const std::vector<uint32_t>& visible, cons
   quads_.clear();
   const uint32_t n_inst = uint32_t(forest_.instances().size());
   auto add = [&](uint32_t object, const impostor::Representation& rep, float alpha) {
-    if (object >= n_inst) {  // a far cluster: one quad, or its trees at their coarsest LOD
-      const size_t c = object - n_inst;
-      if (c >= clusters_.size()) return;
-      const ClusterObject& cl = clusters_[c];
-      if (rep.kind == impostor::Kind::true_geometry) {
-        for (uint32_t i : cl.members) {
-          gl::InstanceGPU inst = gpu_->instance(i);
-          inst.alpha = alpha;
-          const uint32_t model = forest_.instances()[i].model;
-          batch_storage_[model * size_t(max_lods) + size_t(gpu_->lod_count(model) - 1)].push_back(inst);
-        }
-      } else if (rep.kind == impostor::Kind::impostor) {
-        const impostor::CacheEntry* e = cache.get(rep.entry);
-        const GlImpostorDevice::Entry* d = e ? device_->entry(e->slot) : nullptr;
-        if (!d) return;
-        gl::InstanceGPU inst = cl.pseudo;
-        inst.alpha = alpha;
-        quads_.push_back(gl::place_quad(d->quad, inst, cl.height, d->slot));
-      }
-      return;
-    }
-    gl::InstanceGPU inst = gpu_->instance(object);
-    inst.alpha = alpha;
-    const uint32_t model = forest_.instances()[object].model;
+    const bool cluster = object >= n_inst;  // a far cluster: its trees, or one quad for all
+    if (cluster && object - n_inst >= clusters_.size()) return;
+    const ClusterObject* cl = cluster ? &clusters_[object - n_inst] : nullptr;
     if (rep.kind == impostor::Kind::true_geometry) {
-      const int lod = std::clamp(rep.lod, 0, gpu_->lod_count(model) - 1);
-      batch_storage_[model * size_t(max_lods) + size_t(lod)].push_back(inst);
+      const auto push = [&](uint32_t i, int lod) {
+        gl::InstanceGPU inst = gpu_->instance(i);
+        inst.alpha = alpha;
+        const uint32_t model = forest_.instances()[i].model;
+        lod = lod < 0 ? gpu_->lod_count(model) - 1 : std::clamp(lod, 0, gpu_->lod_count(model) - 1);
+        batch_storage_[model * size_t(max_lods) + size_t(lod)].push_back(inst);
+      };
+      if (cl) {
+        for (uint32_t i : cl->members) push(i, -1);  // coarsest
+      } else {
+        push(object, std::max(rep.lod, 0));
+      }
     } else if (rep.kind == impostor::Kind::impostor) {
       const impostor::CacheEntry* e = cache.get(rep.entry);
       const GlImpostorDevice::Entry* d = e ? device_->entry(e->slot) : nullptr;
       if (!d) return;
-      quads_.push_back(gl::place_quad(d->quad, inst, forest_.models()[model].tree.bounds.height,
-                                      d->slot));
+      gl::InstanceGPU inst = cl ? cl->pseudo : gpu_->instance(object);
+      inst.alpha = alpha;
+      const float height =
+          cl ? cl->height : forest_.models()[forest_.instances()[object].model].tree.bounds.height;
+      quads_.push_back(gl::place_quad(d->quad, inst, height, d->slot));
     }
   };
   for (const impostor::DrawItem& d : plan.draws) {

@@ -26,6 +26,7 @@ GpuForest::GpuForest(const Forest& forest) {
     const float yaw = glm::radians(inst[i].yaw_deg);
     instances_.push_back({inst[i].position.x, inst[i].position.y, inst[i].position.z,
                           inst[i].scale, std::cos(yaw), std::sin(yaw), Forest::tint_of(i), 1.0f});
+    model_of_.push_back(inst[i].model);
   }
   const auto& layout = forest.layout();
   if (layout.terrain && layout.spec.terrain && layout.spec.terrain->draw) {
@@ -38,6 +39,16 @@ GpuForest::GpuForest(const Forest& forest) {
     terrain_ = gl::GpuTerrain({verts, tm.indices});
     has_terrain_ = true;
   }
+}
+
+std::vector<gl::TreeBatch> GpuForest::coarsest_batches(
+    std::span<const uint32_t> instances, std::vector<std::vector<gl::InstanceGPU>>& storage) const {
+  storage.assign(meshes_.size(), {});
+  for (uint32_t i : instances) storage[model_of_[i]].push_back(instances_[i]);
+  std::vector<gl::TreeBatch> batches;
+  for (size_t m = 0; m < meshes_.size(); ++m)
+    if (!storage[m].empty()) batches.push_back({&meshes_[m].back(), storage[m]});
+  return batches;
 }
 
 }  // namespace canopy::engine

@@ -2,6 +2,7 @@
 // per-instance attributes, and the terrain mesh if the scene draws one. Render thread only.
 #pragma once
 
+#include <span>
 #include <vector>
 
 #include "engine/forest.hpp"
@@ -19,10 +20,15 @@ class GpuForest {
   const gl::GpuTerrain* terrain() const { return has_terrain_ ? &terrain_ : nullptr; }
   gl::GpuTerrain* terrain() { return has_terrain_ ? &terrain_ : nullptr; }
   size_t model_count() const { return meshes_.size(); }
+  // The given instances at their model's coarsest LOD, one batch per model that has any; the
+  // instances are copied into `storage`, which must outlive the batches.
+  std::vector<gl::TreeBatch> coarsest_batches(std::span<const uint32_t> instances,
+                                              std::vector<std::vector<gl::InstanceGPU>>& storage) const;
 
  private:
   std::vector<std::vector<gl::GpuMesh>> meshes_;  // [model][lod]
   std::vector<gl::InstanceGPU> instances_;
+  std::vector<uint32_t> model_of_;  // per instance
   gl::GpuTerrain terrain_;
   bool has_terrain_ = false;
 };

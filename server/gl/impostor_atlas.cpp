@@ -160,10 +160,10 @@ size_t ImpostorAtlas::slot_bytes(int size) {
   return total;
 }
 
-size_t ImpostorAtlas::bytes_for(int layers) const {
+size_t ImpostorAtlas::layers_bytes(int size, int layers) {
   if (layers <= 0) return 0;
-  const int s = layer_size();
-  return slot_bytes(s) * size_t(layers) + size_t(s) * size_t(s) * 4;  // + the DEPTH24 bake target
+  const size_t depth = size_t(size) * size_t(size) * 4;  // the DEPTH24 bake target
+  return slot_bytes(size) * size_t(layers) + depth;
 }
 
 bool ImpostorAtlas::init(const AtlasConfig& config, std::string& error) {

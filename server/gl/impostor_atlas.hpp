@@ -114,6 +114,9 @@ class ImpostorAtlas {
   void free(Slot slot);
   int used(int size_class) const;
   static size_t slot_bytes(int size);  // one square's memory, its mips (to 4x4) included
+  // What `layers` layers of `layer_size` squares hold: the array with mips and the bake depth
+  // buffer (none for 0 layers). bytes() is this for the current layers.
+  static size_t layers_bytes(int size, int layers);
 
   BakedQuad bake(ForestRenderer& renderer, const GpuMesh& mesh, const BakeInput& in, Slot slot);
   // Several trees into one impostor (a cluster impostor): `in` describes the bounding cylinder
@@ -132,7 +135,7 @@ class ImpostorAtlas {
   void build_mips(Slot slot);
   bool grow();
   void resize(int layers);  // keeps (copies) every existing layer, every level
-  size_t bytes_for(int layers) const;
+  size_t bytes_for(int layers) const { return layers_bytes(layer_size(), layers); }
   void push_free(int size_class, int layer, int x, int y);
   bool pop_free(int size_class, Block& out);
   bool has_free(int size_class) const;
