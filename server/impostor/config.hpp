@@ -83,7 +83,8 @@ struct Config {
   int min_bakes_per_frame = 0;   // never starve: bakes forced per frame [off]        (default 1)
   // Never starve, in time: the greedy may spend at least this fraction of the frame budget on
   // bakes even when draws already fill the frame (objects without an impostor are drawn true
-  // until baked, which is what fills it: without a floor that state feeds itself) [off]
+  // until baked, which is what fills it: without a floor that state feeds itself), but never
+  // more than those objects' estimated draw time, the most the bakes can save [off]
   float min_bake_fraction = 0;   //                                                    (default 0.25)
   int max_bakes_per_frame = 0;   // safety cap on bakes in one frame                  (default 64)
   int roundrobin_per_frame = 0;  // roundrobin baseline: refreshes per frame          (default 2)

@@ -221,12 +221,14 @@ float Planner::analyse(const FrameInput& in) {
   work_.resize(in.objects.size());
   const bool gremm = cfg_.planner == PlannerKind::gremm;
   if (gremm) begin_candidates();
-  double draw_ms = 0.0;
+  double draw_ms = 0.0, unbaked_ms = 0.0;
   for (std::size_t i = 0; i < in.objects.size(); ++i) {
     analyse_one(in.objects[i], work_[i]);
     draw_ms += static_cast<double>(work_[i].est_ms);
+    if (!work_[i].critical && work_[i].fit.id == kNoEntry) unbaked_ms += static_cast<double>(work_[i].est_ms);
     if (gremm) note_candidate(static_cast<std::uint32_t>(i));
   }
+  plan_.unbaked_draw_ms = static_cast<float>(unbaked_ms);
   return static_cast<float>(draw_ms);
 }
 
@@ -329,9 +331,12 @@ void Planner::select_gremm(float free_ms) {
     options_.resize(reachable);
   }
   std::make_heap(options_.begin(), options_.end(), by_ratio);
-  float remaining = cfg_.min_bake_fraction > 0.0f
-                        ? std::max(free_ms, cfg_.min_bake_fraction * plan_.budget_ms)
-                        : free_ms;
+  // The floor is only worth what it can save: drawing the objects that have no impostor. Once
+  // every object has one, frames whose draws fill the budget get the forced bakes alone.
+  float remaining =
+      cfg_.min_bake_fraction > 0.0f
+          ? std::max(free_ms, std::min(cfg_.min_bake_fraction * plan_.budget_ms, plan_.unbaked_draw_ms))
+          : free_ms;
   const auto max_bakes = static_cast<std::size_t>(cfg_.max_bakes_per_frame);
   const auto min_bakes = static_cast<std::size_t>(cfg_.min_bakes_per_frame);
   while (!options_.empty() && chosen_.size() < max_bakes) {
@@ -551,7 +556,7 @@ float Planner::carry_in(const FrameInput& in, float budget) const {
   if (!has_prev_) return 0.0f;
   const float max_carry = cfg_.carry_max_fraction * budget;
   if (std::isfinite(in.last_frame_ms) && in.last_frame_ms > 0.0f) {
-    return std::clamp(last_budget_ - in.last_frame_ms, -max_carry, max_carry);
+    return std::clamp(last_allotted_ - in.last_frame_ms, -max_carry, max_carry);
   }
   return std::clamp(last_carry_out_, 0.0f, max_carry);
 }
@@ -621,7 +626,7 @@ const FramePlan& Planner::plan(const FrameInput& in, Device& dev) {
 
   prev_camera_ = in.camera;
   has_prev_ = true;
-  last_budget_ = budget;
+  last_allotted_ = budget + plan_.carry_in_ms;
   last_carry_out_ = plan_.carry_out_ms;
   return plan_;
 }

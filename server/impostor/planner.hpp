@@ -18,11 +18,15 @@
 //   estimated draw time; candidates = per impostor in use the object with the largest
 //   (1-q)*tau, plus every object with no impostor (q_old = 0); one option per LOD with
 //   benefit (q_new - q_old)*tau and time phi(model, LOD); greedy by benefit/time until the
-//   best no longer fits; at least min_bakes_per_frame bakes even if nothing fits (never
-//   starve); unspent time is carried to the next frame (bounded by carry_max_fraction*budget,
-//   or corrected by the measured last_frame_ms when given). Objects on a re-rendered impostor
-//   switch to the new one when it fits them better. Objects with no usable impostor that were
-//   not baked are drawn true at their coarsest LOD (`fallback`).
+//   best no longer fits; at least min_bakes_per_frame bakes even if nothing fits, and up to
+//   min_bake_fraction*budget of bake time while objects lack an impostor (never starve; that
+//   floor is capped by those objects' draw time); unspent time is carried to the next frame
+//   (bounded by carry_max_fraction*budget, or, when last_frame_ms is given, the time allotted
+//   last frame (budget + its carry) minus the time it took: an integrator, so a steady cost
+//   the plan does not see, such as the caller's readback, is absorbed and the mean frame time
+//   converges on the budget). Objects on a re-rendered impostor switch to the new one when it
+//   fits them better. Objects with no usable impostor that were not baked are drawn true at
+//   their coarsest LOD (`fallback`).
 //   Config::planner selects the baselines instead: `threshold` (Schaufler 1995: bake for every
 //   object whose error 1-q exceeds threshold_error, no budget) and `roundrobin` (a fixed
 //   roundrobin_per_frame refreshes per frame, objects in id order, in turn). Every planner caps
@@ -105,6 +109,7 @@ struct FramePlan {
   float est_draw_ms = 0.0f;          // estimated draw time of `draws`
   float est_bake_ms = 0.0f;          // estimated time of `bakes`
   float free_ms = 0.0f;              // time available for bakes before the greedy pass
+  float unbaked_draw_ms = 0.0f;      // estimated draw time of objects with no impostor (true)
   float planned_ms = 0.0f;           // charged overhead + est_draw + est_bake
   float carry_out_ms = 0.0f;         // unspent time saved for the next frame
   float scene_quality = 1.0f;        // eq 5.7
@@ -179,7 +184,7 @@ class Planner {
   bool sec_differs_ = false;
   Camera prev_camera_;
   bool has_prev_ = false;
-  float last_budget_ = 0.0f;
+  float last_allotted_ = 0.0f;  // budget + carry of the previous frame
   float last_carry_out_ = 0.0f;
   float tail_ema_ms_ = 0.0f;
   std::uint32_t rr_cursor_ = 0;

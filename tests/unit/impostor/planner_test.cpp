@@ -137,12 +137,33 @@ TEST(ImpostorPlanner, MeasuredFrameTimeCorrectsTheCarry) {
   const auto objs = row_of_ten();
   planner.plan(input(camera_at({0, 0, 0}), objs, 10.0f), dev);
   FrameInput in = input(camera_at({0, 0, 0}), objs, 10.0f, 16.0);
-  in.last_frame_ms = 12.0f;  // 2 ms over: carry -2
+  in.last_frame_ms = 12.0f;  // allotted 10, took 12: carry -2
   EXPECT_NEAR(planner.plan(in, dev).carry_in_ms, -2.0f, 1e-5f);
-  in.last_frame_ms = 30.0f;  // 20 ms over: bounded at -0.5*10
+  in.last_frame_ms = 30.0f;  // allotted 10 - 2 = 8, took 30: -22, bounded at -0.5*10
   EXPECT_NEAR(planner.plan(in, dev).carry_in_ms, -5.0f, 1e-5f);
-  in.last_frame_ms = 7.0f;  // 3 ms saved
+  in.last_frame_ms = 7.0f;  // allotted 10 - 5 = 5, took 7: still 2 over
+  EXPECT_NEAR(planner.plan(in, dev).carry_in_ms, -2.0f, 1e-5f);
+  in.last_frame_ms = 5.0f;  // allotted 8, took 5: 3 saved
   EXPECT_NEAR(planner.plan(in, dev).carry_in_ms, 3.0f, 1e-5f);
+}
+
+TEST(ImpostorPlanner, ASteadyUnplannedCostIsAbsorbedByTheCarry) {
+  // The caller spends 3 ms per frame that the plan never sees (a readback): with the carry
+  // taken against the time allotted, the allotment settles at budget - 3 and the measured
+  // frame at the budget, instead of alternating around budget + 1.5.
+  RecordingDevice dev;
+  Planner planner(quiet_config());
+  const auto objs = row_of_ten();
+  FrameInput in = input(camera_at({0, 0, 0}), objs, 10.0f);
+  planner.plan(in, dev);
+  float allotted = 10.0f;
+  for (int f = 0; f < 6; ++f) {
+    in.last_frame_ms = allotted + 3.0f;
+    in.now_ms += 100.0;
+    const FramePlan& p = planner.plan(in, dev);
+    allotted = p.budget_ms + p.carry_in_ms;
+  }
+  EXPECT_NEAR(allotted, 7.0f, 1e-4f);
 }
 
 TEST(ImpostorPlanner, NeverStarveWhenCriticalObjectsEatTheBudget) {
@@ -175,30 +196,34 @@ TEST(ImpostorPlanner, NeverStarveWhenCriticalObjectsEatTheBudget) {
 
 TEST(ImpostorPlanner, MinBakeFractionReservesBakeTimeWhenDrawsFillTheFrame) {
   // Three critical trees (model 0) cost 3 x 10 ms against a 20 ms budget: free time is
-  // negative. Five far trees of model 1 have no impostor; drawing one true costs 0.5 ms
-  // (learned), a bake 2 ms, so each bake costs 2 - (0.5 - quad 0.002) = 1.502 ms net.
-  // A floor of 0.3 x 20 = 6 ms admits 3 bakes (4.506 ms; a fourth would make 6.008);
-  // without the floor only the one forced bake happens.
-  for (float fraction : {0.3f, -1.0f}) {
+  // negative. Five far trees of model 1 have no impostor; a bake costs 2 ms and saves drawing
+  // the tree true (learned: `far_true_ms`) minus its quad (0.002 ms).
+  // - far trees at 1 ms: the floor is min(0.3 x 20 = 6, unbaked 5 x 1 = 5) = 5 ms; each bake
+  //   nets 2 - 0.998 = 1.002 ms, so 4 fit (4.008; a fifth would make 5.01);
+  // - far trees at 0.5 ms: the floor is capped by their 2.5 ms of drawing, so one bake
+  //   (1.502 net) fits and a second (3.004) does not;
+  // - no floor: only the one forced bake.
+  struct Case {
+    float fraction, far_true_ms;
+    size_t bakes;
+    bool forced;
+  };
+  for (const Case& k : {Case{0.3f, 1.0f, 4, false}, Case{0.3f, 0.5f, 1, false}, Case{-1.0f, 1.0f, 1, true}}) {
     Config c = quiet_config();
     c.initial_true_ms = 10.0f;
     c.initial_bake_ms = 2.0f;
-    c.min_bake_fraction = fraction;
+    c.min_bake_fraction = k.fraction;
     RecordingDevice dev;
     Planner planner(c);
-    planner.cost().observe_true(1, 0, 0.5f);
+    planner.cost().observe_true(1, 0, k.far_true_ms);
     std::vector<VisibleObject> objs = {tree(0, {3, 0, 0}), tree(1, {-3, 0, 0}), tree(2, {0, 0, 3})};
     for (uint32_t i = 0; i < 5; ++i) objs.push_back(tree(3 + i, {float(i) * 12.0f - 24.0f, 0, -60}, 1));
     const FramePlan& p = planner.plan(input(camera_at({0, 0, 0}), objs, 20.0f), dev);
     EXPECT_EQ(p.critical, 3u);
     EXPECT_LT(p.free_ms, 0.0f);
-    if (fraction > 0) {
-      EXPECT_EQ(p.bakes.size(), 3u);
-      for (const BakeItem& b : p.bakes) EXPECT_FALSE(b.forced);
-    } else {
-      EXPECT_EQ(p.bakes.size(), 1u);
-      EXPECT_TRUE(p.bakes[0].forced);
-    }
+    EXPECT_NEAR(p.unbaked_draw_ms, 5.0f * k.far_true_ms, 1e-4f);
+    ASSERT_EQ(p.bakes.size(), k.bakes) << "fraction " << k.fraction << ", far trees " << k.far_true_ms << " ms";
+    for (const BakeItem& b : p.bakes) EXPECT_EQ(b.forced, k.forced);
   }
 }
 
