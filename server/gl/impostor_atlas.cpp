@@ -20,9 +20,13 @@ out vec2 v_uv;
 flat out float v_layer;
 flat out float v_tint;
 flat out float v_alpha;
+flat out float v_lod;
 flat out vec4 v_region;
 uniform mat4 u_view_proj;
+uniform vec2 u_viewport;  // pixels
+uniform float u_layer_texels;
 const vec2 kCorner[4] = vec2[](vec2(-1, -1), vec2(1, -1), vec2(-1, 1), vec2(1, 1));
+vec2 to_pixels(vec4 clip) { return clip.xy / clip.w * 0.5 * u_viewport; }
 void main() {
   vec2 c = kCorner[gl_VertexID];
   vec3 p = i_centre_tint.xyz + c.x * i_right_alpha.xyz + c.y * i_up_layer.xyz;
@@ -32,6 +36,20 @@ void main() {
   v_alpha = i_right_alpha.w;
   v_region = i_region;
   gl_Position = u_view_proj * vec4(p, 1.0);
+  // One mip level per quad, from its edges' lengths on screen at its centre: what
+  // textureQueryLod gives at the centre (the larger axis), without per-fragment derivatives,
+  // which cost llvmpipe about a tenth of the quads' time. Quads face the viewer and stay beyond
+  // the critical distance, so the level hardly varies across one.
+  vec4 mid = u_view_proj * vec4(i_centre_tint.xyz, 1.0);
+  vec4 rx = u_view_proj * vec4(i_centre_tint.xyz + i_right_alpha.xyz, 1.0);
+  vec4 uy = u_view_proj * vec4(i_centre_tint.xyz + i_up_layer.xyz, 1.0);
+  float texels = 0.5 * i_region.z * u_layer_texels;  // centre to edge
+  float px = 0.0;
+  if (mid.w > 1e-4 && rx.w > 1e-4 && uy.w > 1e-4) {
+    vec2 m = to_pixels(mid);
+    px = min(length(to_pixels(rx) - m), length(to_pixels(uy) - m));
+  }
+  v_lod = px > 0.0 ? log2(max(texels / px, 1e-6)) : 0.0;
 })";
 
 constexpr const char* kQuadFragment = R"(#version 450 core
@@ -39,6 +57,7 @@ in vec2 v_uv;
 flat in float v_layer;
 flat in float v_tint;
 flat in float v_alpha;
+flat in float v_lod;
 flat in vec4 v_region;
 uniform sampler2DArray u_tex;
 uniform float u_layer_texels;
@@ -49,8 +68,7 @@ constexpr const char* kQuadFragmentMain = R"(
 void main() {
   // The slot's own mip chain ends at 4x4 (max lod); samples stay half a texel inside its
   // rectangle at the level read, so neighbours in the atlas never bleed in.
-  vec2 q = textureQueryLod(u_tex, v_uv);
-  float level = min(floor(q.y + 0.5), v_region.w);
+  float level = min(floor(v_lod + 0.5), v_region.w);
   float half_texel = 0.5 * exp2(max(level, 0.0)) / u_layer_texels;
   vec2 uv = clamp(v_uv, v_region.xy + half_texel, v_region.xy + v_region.z - half_texel);
   vec4 c = textureLod(u_tex, vec3(uv, v_layer), max(level, 0.0));  // premultiplied colour
@@ -61,7 +79,7 @@ void main() {
   // one half, like the rasterised geometry they replace; minified texels average partial
   // coverage, which the dither reproduces on average.
   float ign = screen_door_noise();
-  float threshold = mix(0.5, ign, clamp(q.y, 0.0, 1.0));
+  float threshold = mix(0.5, ign, clamp(v_lod, 0.0, 1.0));
   if (v_alpha < 0.999) threshold = ign;  // cross-fades are dithered throughout
   if (c.a * v_alpha <= threshold) discard;
   o_colour = vec4(c.rgb / max(c.a, 1e-4) * v_tint, 1.0);
@@ -460,6 +478,9 @@ void ImpostorAtlas::draw(std::span<QuadDraw> quads, const glm::mat4& view_proj,
                      glm::value_ptr(view_proj));
   glUniform1i(glGetUniformLocation(quad_prog_, "u_tex"), 0);
   glUniform1f(glGetUniformLocation(quad_prog_, "u_layer_texels"), float(layer_size()));
+  GLint vp[4] = {0, 0, 1, 1};
+  glGetIntegerv(GL_VIEWPORT, vp);
+  glUniform2f(glGetUniformLocation(quad_prog_, "u_viewport"), float(vp[2]), float(vp[3]));
   glEnable(GL_DEPTH_TEST);
   glDepthFunc(GL_LESS);
   glDepthMask(GL_TRUE);
