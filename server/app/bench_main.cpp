@@ -159,7 +159,7 @@ int run(const Options& o) {
   double excluded_ms = 0, last_frame_ms = 0;  // time spent on references/saving: off the clock
   long long frames = 0;
   size_t true_objects = 0, impostor_objects = 0;
-  double sum_true = 0, sum_quads = 0, sum_tris = 0, sum_plan = 0, sum_bake = 0, sum_draw = 0, sum_bakes = 0, sum_critical = 0, sum_clusters = 0;
+  double sum_terrain = 0, sum_true = 0, sum_quads = 0, sum_tris = 0, sum_plan = 0, sum_bake = 0, sum_draw = 0, sum_bakes = 0, sum_critical = 0, sum_clusters = 0;
   const Clock::time_point start = Clock::now();
   for (;;) {
     const double t_s = o.fixed_dt > 0 ? double(frames) * o.fixed_dt
@@ -172,6 +172,7 @@ int run(const Options& o) {
     const engine::FrameStats s = eng.render(view, req, fb);
     true_objects += s.true_draws;
     sum_tris += double(s.triangles);
+    sum_terrain += double(s.terrain_triangles);
     sum_true += s.true_ms;
     sum_quads += s.quads_ms;
     sum_plan += s.plan_ms;
@@ -243,6 +244,7 @@ int run(const Options& o) {
   j["impostors_per_frame"] = frames ? double(impostor_objects) / double(frames) : 0.0;
   const double nf = double(std::max(1ll, frames));
   j["triangles_per_frame"] = sum_tris / nf;
+  j["terrain_triangles_per_frame"] = sum_terrain / nf;
   j["triangles_per_second"] = total_s > 0 ? sum_tris / total_s : 0.0;
   j["breakdown_ms"] = {{"plan", sum_plan / nf}, {"bake", sum_bake / nf}, {"draw", sum_draw / nf},
                        {"draw_true", sum_true / nf}, {"draw_quads", sum_quads / nf},

@@ -374,6 +374,7 @@ FrameStats Engine::render(View& view, const FrameRequest& req, const gl::Framebu
   } else {
     draw_planned(view, visible_, proj * view_m, req.camera.pos, s);
   }
+  s.terrain_triangles = renderer_.terrain_triangles_drawn();
   glFinish();  // the frame is complete when render() returns (readback follows)
   s.draw_ms = now_ms() - td;
   s.total_ms = now_ms() - t0;

@@ -2,6 +2,7 @@
 
 #include <glm/gtc/type_ptr.hpp>
 #include <utility>
+#include <vector>
 
 namespace canopy::gl {
 namespace {
@@ -107,13 +108,74 @@ void main() {
   o_colour = vec4(ground * (0.45 + 0.6 * max(n.y, 0.0) * lit), 1.0);
 })";
 
+// False when the box lies wholly outside one of the six clip planes of `m` (conservative: a
+// box straddling a frustum corner may still be drawn).
+bool box_in_frustum(const glm::mat4& m, const glm::vec3& lo, const glm::vec3& hi) {
+  int out[6] = {0, 0, 0, 0, 0, 0};
+  for (int k = 0; k < 8; ++k) {
+    const glm::vec4 c = m * glm::vec4(k & 1 ? hi.x : lo.x, k & 2 ? hi.y : lo.y, k & 4 ? hi.z : lo.z, 1.0f);
+    out[0] += c.x < -c.w;
+    out[1] += c.x > c.w;
+    out[2] += c.y < -c.w;
+    out[3] += c.y > c.w;
+    out[4] += c.z < -c.w;
+    out[5] += c.z > c.w;
+  }
+  for (int p = 0; p < 6; ++p)
+    if (out[p] == 8) return false;
+  return true;
+}
+
 }  // namespace
 
-GpuTerrain::GpuTerrain(const TerrainArrays& a) : count_(GLsizei(a.indices.size())) {
+GpuTerrain::GpuTerrain(const TerrainArrays& a) : count_(GLsizei(a.indices.size() / 3 * 3)) {
+  // Group the triangles by tile (counting sort on the centroid's cell), so each tile is one
+  // contiguous index range with its own box.
+  const auto pos = [&](uint32_t i) {
+    const float* p = a.vertices[i].position;
+    return glm::vec3(p[0], p[1], p[2]);
+  };
+  glm::vec2 lo(1e30f), hi(-1e30f);
+  for (const VertexPN& v : a.vertices) {
+    lo = glm::min(lo, glm::vec2(v.position[0], v.position[2]));
+    hi = glm::max(hi, glm::vec2(v.position[0], v.position[2]));
+  }
+  const glm::vec2 extent = glm::max(hi - lo, glm::vec2(1e-6f));
+  const size_t tris = size_t(count_) / 3;
+  std::vector<int> tile_of(tris);
+  std::vector<GLsizei> per_tile(size_t(kTiles * kTiles), 0);
+  for (size_t t = 0; t < tris; ++t) {
+    glm::vec2 c(0.0f);
+    for (int k = 0; k < 3; ++k) {
+      const glm::vec3 p = pos(a.indices[3 * t + size_t(k)]);
+      c += glm::vec2(p.x, p.z) / 3.0f;
+    }
+    const glm::ivec2 cell = glm::clamp(glm::ivec2((c - lo) / extent * float(kTiles)), 0, kTiles - 1);
+    tile_of[t] = cell.y * kTiles + cell.x;
+    per_tile[size_t(tile_of[t])] += 3;
+  }
+  tiles_.resize(per_tile.size());
+  GLsizei first = 0;
+  for (size_t i = 0; i < tiles_.size(); ++i) {
+    tiles_[i] = {glm::vec3(1e30f), glm::vec3(-1e30f), first, 0};
+    first += per_tile[i];
+  }
+  std::vector<uint32_t> sorted(static_cast<size_t>(count_));
+  for (size_t t = 0; t < tris; ++t) {
+    Tile& tile = tiles_[size_t(tile_of[t])];
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t idx = a.indices[3 * t + size_t(k)];
+      sorted[size_t(tile.first + tile.count++)] = idx;
+      tile.lo = glm::min(tile.lo, pos(idx));
+      tile.hi = glm::max(tile.hi, pos(idx));
+    }
+  }
+  std::erase_if(tiles_, [](const Tile& t) { return t.count == 0; });
+
   glCreateBuffers(1, &vbo_);
   glNamedBufferStorage(vbo_, GLsizeiptr(a.vertices.size_bytes()), a.vertices.data(), 0);
   glCreateBuffers(1, &ibo_);
-  glNamedBufferStorage(ibo_, GLsizeiptr(a.indices.size_bytes()), a.indices.data(), 0);
+  glNamedBufferStorage(ibo_, GLsizeiptr(sorted.size() * sizeof(uint32_t)), sorted.data(), 0);
   glCreateVertexArrays(1, &vao_);
   glVertexArrayVertexBuffer(vao_, 0, vbo_, 0, sizeof(VertexPN));
   glVertexArrayElementBuffer(vao_, ibo_);
@@ -132,6 +194,7 @@ GpuTerrain& GpuTerrain::operator=(GpuTerrain&& o) noexcept {
     std::swap(vbo_, o.vbo_);
     std::swap(ibo_, o.ibo_);
     std::swap(count_, o.count_);
+    std::swap(tiles_, o.tiles_);
     std::swap(shadow_, o.shadow_);
     std::swap(shadow_size_, o.shadow_size_);
   }
@@ -144,6 +207,7 @@ void GpuTerrain::release() {
   if (ibo_) glDeleteBuffers(1, &ibo_);
   if (shadow_) glDeleteTextures(1, &shadow_);
   vao_ = vbo_ = ibo_ = shadow_ = 0;
+  tiles_.clear();
 }
 
 ForestRenderer::~ForestRenderer() {
@@ -183,6 +247,7 @@ void ForestRenderer::begin_target(GLuint fbo, int width, int height, const glm::
   view_proj_ = proj * view;
   eye_ = glm::vec3(glm::inverse(view)[3]);
   triangles_ = 0;
+  terrain_triangles_ = 0;
 }
 
 void ForestRenderer::draw_terrain(const GpuTerrain& terrain) {
@@ -197,10 +262,28 @@ void ForestRenderer::draw_terrain(const GpuTerrain& terrain) {
   glUniform1i(glGetUniformLocation(terrain_prog_, "u_shadow"), 1);
   glUniform3fv(glGetUniformLocation(terrain_prog_, "u_eye"), 1, glm::value_ptr(eye_));
   if (shadow) glBindTextureUnit(1, terrain.shadow());
+  // Tiles whose box lies wholly outside one clip plane are skipped; neighbours drawn are
+  // merged into one range.
+  tile_first_.clear();
+  tile_count_.clear();
+  GLsizei run_end = -1;  // index just past the current range
+  for (const GpuTerrain::Tile& t : terrain.tiles()) {
+    if (terrain_culling_ && !box_in_frustum(view_proj_, t.lo, t.hi)) continue;
+    if (t.first == run_end) {
+      tile_count_.back() += t.count;
+    } else {
+      tile_first_.push_back(reinterpret_cast<const void*>(size_t(t.first) * sizeof(uint32_t)));
+      tile_count_.push_back(t.count);
+    }
+    run_end = t.first + t.count;
+    terrain_triangles_ += size_t(t.count) / 3;
+    triangles_ += size_t(t.count) / 3;
+  }
+  if (tile_count_.empty()) return;
   glEnable(GL_CULL_FACE);
   glBindVertexArray(terrain.vao());
-  glDrawElements(GL_TRIANGLES, terrain.count(), GL_UNSIGNED_INT, nullptr);
-  triangles_ += size_t(terrain.count()) / 3;
+  glMultiDrawElements(GL_TRIANGLES, tile_count_.data(), GL_UNSIGNED_INT, tile_first_.data(),
+                      GLsizei(tile_count_.size()));
 }
 
 void ForestRenderer::draw_trees(std::span<const TreeBatch> batches) {

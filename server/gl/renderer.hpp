@@ -12,8 +12,10 @@
 //   r.draw_trees(batches);                         // opaque true geometry
 //   atlas.draw(quads, view, proj);                 // blended impostors, back to front
 // DOES NOT
-//   Decide anything (which trees are true or impostored is the planner's job), cull, or read
-//   pixels back (readback.hpp). No state leaks between frames except GL bindings.
+//   Decide anything (which trees are true or impostored is the planner's job), cull trees, or
+//   read pixels back (readback.hpp). The terrain is the exception: it is cut into tiles at
+//   upload and only the tiles in the view frustum are drawn (one multi-draw), because llvmpipe
+//   pays for every triangle submitted, visible or not. No state leaks between frames except GL bindings.
 // THREADING
 //   Render thread only (the thread owning the Context).
 #pragma once
@@ -60,7 +62,15 @@ class GpuTerrain {
   GpuTerrain& operator=(const GpuTerrain&) = delete;
   ~GpuTerrain();
   GLuint vao() const { return vao_; }
-  GLsizei count() const { return count_; }
+  GLsizei count() const { return count_; }  // indices, all tiles
+  // Triangles are grouped by the kTiles x kTiles cell of the XZ bounds their centroid falls in;
+  // each tile's indices are contiguous, with the box of its vertices for culling.
+  static constexpr int kTiles = 8;
+  struct Tile {
+    glm::vec3 lo{0.0f}, hi{0.0f};
+    GLsizei first = 0, count = 0;  // in indices
+  };
+  const std::vector<Tile>& tiles() const { return tiles_; }
   GLuint shadow() const { return shadow_; }           // 0: no shadows
   glm::vec2 shadow_size() const { return shadow_size_; }  // metres covered, centred on the origin
 
@@ -69,6 +79,7 @@ class GpuTerrain {
   void release();
   GLuint vao_ = 0, vbo_ = 0, ibo_ = 0;
   GLsizei count_ = 0;
+  std::vector<Tile> tiles_;
   GLuint shadow_ = 0;
   glm::vec2 shadow_size_{0.0f};
 };
@@ -94,6 +105,7 @@ class ForestRenderer {
   // is touched).
   void begin_target(GLuint fbo, int width, int height, const glm::mat4& view,
                     const glm::mat4& proj, bool transparent = false, int x = 0, int y = 0);
+  // The terrain tiles that intersect the current view frustum.
   void draw_terrain(const GpuTerrain& terrain);
   // Tree shadows on the ground under the fixed light from straight above: the batches seen
   // orthographically from above, over `size` metres centred on the origin, into a
@@ -105,6 +117,10 @@ class ForestRenderer {
   // Uploads all batches' instances once, then two draws (wood, leaves) per batch.
   void draw_trees(std::span<const TreeBatch> batches);
   size_t triangles_drawn() const { return triangles_; }
+  // Of those, terrain triangles (the tiles drawn).
+  size_t terrain_triangles_drawn() const { return terrain_triangles_; }
+  // Terrain tiles outside the frustum are skipped (default); off draws them all (tests).
+  void set_terrain_culling(bool on) { terrain_culling_ = on; }
   const TreeShading& shading() const { return shading_; }
 
  private:
@@ -113,7 +129,10 @@ class ForestRenderer {
   size_t instance_cap_ = 0;
   glm::mat4 view_proj_{1.0f};
   glm::vec3 eye_{0.0f};  // camera position of the current target (for distance-based LODs)
-  size_t triangles_ = 0;
+  size_t triangles_ = 0, terrain_triangles_ = 0;
+  bool terrain_culling_ = true;
+  std::vector<GLsizei> tile_count_;  // draw_terrain's multi-draw ranges (kept: no per-frame allocation)
+  std::vector<const void*> tile_first_;
   TreeShading shading_;
   std::vector<InstanceGPU> staging_;
 };

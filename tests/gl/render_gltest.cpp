@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <set>
+#include <string>
 #include <tuple>
 
 #include "engine/engine.hpp"
@@ -403,6 +404,57 @@ TEST_F(RenderGL, GroundShadowsFallUnderTheTrees) {
 // Cluster impostors (cluster_factor): seen from far away, the k-means clusters of the tiny
 // forest become one object each, baked into one impostor that looks like their trees; close
 // by, the trees are single objects again.
+// The terrain is drawn by tiles, and tiles outside the frustum are skipped: the image is the
+// same as drawing every tile, with fewer triangles, and every triangle is in exactly one tile.
+TEST_F(RenderGL, TerrainTilesOutsideTheViewAreSkipped) {
+  engine::GpuForest gpu(*forest_);
+  const gl::GpuTerrain* ground = gpu.terrain();
+  ASSERT_NE(ground, nullptr);
+  const gl::GpuTerrain& terrain = *ground;
+  const std::vector<gl::GpuTerrain::Tile> tiles = terrain.tiles();
+  GLsizei indices = 0;
+  for (size_t i = 0; i < tiles.size(); ++i) {
+    EXPECT_EQ(tiles[i].first, indices) << "tiles are contiguous, in order";
+    indices += tiles[i].count;
+  }
+  EXPECT_EQ(indices, terrain.count());
+  EXPECT_EQ(tiles.size(), size_t(gl::GpuTerrain::kTiles * gl::GpuTerrain::kTiles));
+  gl::ForestRenderer renderer;
+  std::string err;
+  ASSERT_TRUE(renderer.init(err)) << err;
+  gl::Framebuffer fb(128, 96);
+  const auto draw = [&](const scene::Camera& cam, bool cull, size_t& triangles) {
+    renderer.set_terrain_culling(cull);
+    renderer.begin(fb, cam.view(), cam.projection(128.0f / 96.0f, 0.1f, 500.0f));
+    renderer.draw_terrain(terrain);
+    triangles = renderer.terrain_triangles_drawn();
+    image::Image img;
+    gl::Readback::read_now(fb, img);
+    return img;
+  };
+  const size_t all = size_t(terrain.count()) / 3;
+  scene::Camera corner;  // near one corner, looking out of the terrain (+Z)
+  corner.pos = {-18.0f, forest_->layout().ground(-18, 18) + 2.0f, 18.0f};
+  corner.yaw = 180;
+  corner.pitch = -10;
+  corner.fov = 60;
+  scene::Camera above;  // high above the centre, looking straight down: everything in view
+  above.pos = {0.0f, 200.0f, 0.0f};
+  above.pitch = -89.9f;
+  above.fov = 60;
+  size_t culled = 0, full = 0;
+  for (const scene::Camera& cam : {corner, above}) {
+    const image::Image a = draw(cam, true, culled), b = draw(cam, false, full);
+    EXPECT_EQ(full, all);
+    EXPECT_EQ(a.pixels, b.pixels) << "culling changes no pixel";
+  }
+  EXPECT_EQ(culled, all) << "seen from above, every tile is drawn";
+  draw(corner, true, culled);
+  std::printf("terrain: %zu of %zu triangles drawn from a corner\n", culled, all);
+  EXPECT_LT(culled, all / 4) << "from the corner most tiles are outside the view";
+  EXPECT_GT(culled, 0u);
+}
+
 TEST_F(RenderGL, FarClustersBecomeOneImpostorEach) {
   engine::Engine eng(*forest_);
   std::string err;
