@@ -157,7 +157,7 @@ int run(const Options& o) {
 
   std::vector<double> frame_ms, psnr, ref_ms;
   double excluded_ms = 0, last_frame_ms = 0;  // time spent on references/saving: off the clock
-  long long frames = 0;
+  long long frames = 0, timed_frames = 0;
   size_t true_objects = 0, impostor_objects = 0;
   double sum_terrain = 0, sum_true = 0, sum_quads = 0, sum_tris = 0, sum_plan = 0, sum_bake = 0, sum_draw = 0, sum_bakes = 0, sum_critical = 0, sum_clusters = 0;
   const Clock::time_point start = Clock::now();
@@ -173,11 +173,14 @@ int run(const Options& o) {
     true_objects += s.true_draws;
     sum_tris += double(s.triangles);
     sum_terrain += double(s.terrain_triangles);
-    sum_true += s.true_ms;
-    sum_quads += s.quads_ms;
-    sum_plan += s.plan_ms;
-    sum_bake += s.bake_ms;
-    sum_draw += s.draw_ms;
+    if (s.timed) {  // the GL parts are exact only in timed frames (see FrameStats::timed)
+      ++timed_frames;
+      sum_true += s.true_ms;
+      sum_quads += s.quads_ms;
+      sum_plan += s.plan_ms;
+      sum_bake += s.bake_ms;
+      sum_draw += s.draw_ms;
+    }
     sum_bakes += s.bakes;
     sum_critical += s.critical;
     sum_clusters += s.clusters;
@@ -246,8 +249,12 @@ int run(const Options& o) {
   j["triangles_per_frame"] = sum_tris / nf;
   j["terrain_triangles_per_frame"] = sum_terrain / nf;
   j["triangles_per_second"] = total_s > 0 ? sum_tris / total_s : 0.0;
-  j["breakdown_ms"] = {{"plan", sum_plan / nf}, {"bake", sum_bake / nf}, {"draw", sum_draw / nf},
-                       {"draw_true", sum_true / nf}, {"draw_quads", sum_quads / nf},
+  const double nt = double(std::max(1ll, timed_frames));
+  // Times: means over the timed frames, whose parts are exact (on llvmpipe those frames also
+  // pay for the timing; the frame rate above is over all frames). Counts: over all frames.
+  j["breakdown_ms"] = {{"timed_frames", timed_frames},
+                       {"plan", sum_plan / nt}, {"bake", sum_bake / nt}, {"draw", sum_draw / nt},
+                       {"draw_true", sum_true / nt}, {"draw_quads", sum_quads / nt},
                        {"bakes_per_frame", sum_bakes / nf}, {"critical_per_frame", sum_critical / nf},
                        {"cluster_impostors_per_frame", sum_clusters / nf}};
   auto or_null = [&](auto v) { return imp ? nlohmann::json(v) : nlohmann::json(nullptr); };

@@ -336,6 +336,12 @@ FrameStats Engine::render(View& view, const FrameRequest& req, const gl::Framebu
   FrameStats s;
   const double t0 = now_ms();
   collect_timings(view);
+  // Timing on a software rasteriser finishes the pipeline around every timed part, which
+  // stops llvmpipe overlapping one part's vertex work with another's rasterisation (a tenth
+  // of the frame): after a warm-up, only one frame in kTimedEvery is timed.
+  s.timed = use_queries_ || view.frames_ < kTimedWarmup || view.frames_ % kTimedEvery == 0;
+  ++view.frames_;
+  view.timer_->set_sampling(s.timed);
   const float aspect = float(fb.width()) / float(std::max(1, fb.height()));
   forest_.visible(req.camera, aspect, visible_);
   s.visible = uint32_t(visible_.size());

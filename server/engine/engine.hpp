@@ -21,6 +21,7 @@
 //   Render thread only (the GL context's thread); Engine and its Views are used from it alone.
 #pragma once
 
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -38,6 +39,8 @@
 namespace canopy::engine {
 
 enum class Mode { True, Impostor };
+
+inline constexpr uint64_t kTimedWarmup = 16, kTimedEvery = 4;
 const char* mode_name(Mode m);
 
 struct FrameRequest {
@@ -50,7 +53,12 @@ struct FrameRequest {
 
 struct FrameStats {
   double plan_ms = 0, bake_ms = 0, draw_ms = 0, total_ms = 0;
-  double true_ms = 0, quads_ms = 0;  // parts of draw_ms (exact on llvmpipe, where timers finish)
+  double true_ms = 0, quads_ms = 0;  // parts of draw_ms (exact on llvmpipe when `timed`)
+  // The GL parts were timed: always with timer queries; on llvmpipe, where timing means
+  // finishing the pipeline around each part, the first kTimedWarmup frames of a view and then
+  // one in kTimedEvery. Otherwise bake_ms, true_ms and quads_ms are submission times only and
+  // the rasterisation they cause lands in draw_ms.
+  bool timed = true;
   uint32_t visible = 0, true_draws = 0, impostors = 0, bakes = 0, critical = 0;
   uint32_t clusters = 0;  // far clusters planned as one object (cluster impostors)
   size_t triangles = 0;
@@ -76,6 +84,7 @@ class View {
   std::unique_ptr<impostor::Metrics> metrics_;
   std::unique_ptr<gl::GpuTimer> timer_;  // this view's GL timings, for its cost model
   std::vector<uint8_t> cluster_far_;     // per cluster: planned as one object (hysteresis)
+  uint64_t frames_ = 0;                  // frames rendered (picks the timed ones)
   bool has_plan_ = false;
 };
 

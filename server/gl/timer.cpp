@@ -10,6 +10,8 @@ GpuTimer::~GpuTimer() {
 
 void GpuTimer::begin(const TimerTag& tag) {
   open_tag_ = tag;
+  open_ = queries_ || sampling_;
+  if (!open_) return;
   if (queries_) {
     if (free_queries_.empty()) {
       GLuint q = 0;
@@ -26,6 +28,8 @@ void GpuTimer::begin(const TimerTag& tag) {
 }
 
 void GpuTimer::end() {
+  if (!open_) return;
+  open_ = false;
   if (queries_) {
     glEndQuery(GL_TIME_ELAPSED);
     pending_.push_back({open_tag_, open_query_, -1});

@@ -2,7 +2,7 @@
 // On a GPU: GL_TIME_ELAPSED queries, read back a frame or more later (never stalls).
 // On a software rasteriser (llvmpipe executes at flush): glFinish around the work and the
 // CPU clock, which is exact there and immediately available.
-// Usage: auto t = timer.begin(tag); ...GL work...; timer.end(t); later timer.collect(fn).
+// Usage: timer.begin(tag); ...GL work...; timer.end(); later timer.collect(fn).
 // Render thread only; one measurement open at a time (no nesting).
 #pragma once
 
@@ -31,6 +31,10 @@ class GpuTimer {
   // Calls fn(tag, milliseconds) for every finished measurement, oldest first.
   void collect(const std::function<void(const TimerTag&, double)>& fn);
   bool uses_queries() const { return queries_; }
+  // Software path only: while off, begin() and end() do nothing (no glFinish, no result), so
+  // the caller can time a sample of its frames. Timer queries measure regardless.
+  void set_sampling(bool on) { sampling_ = on; }
+  bool sampling() const { return sampling_; }
 
  private:
   struct Pending {
@@ -39,6 +43,8 @@ class GpuTimer {
     double ms = -1;  // known already (software path)
   };
   bool queries_;
+  bool sampling_ = true;
+  bool open_ = false;
   std::vector<Pending> pending_;
   std::vector<GLuint> free_queries_;
   TimerTag open_tag_;

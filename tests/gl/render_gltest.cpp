@@ -14,6 +14,7 @@
 #include "gl/impostor_atlas.hpp"
 #include "gl/readback.hpp"
 #include "gl/renderer.hpp"
+#include "gl/timer.hpp"
 #include "gl_test_util.hpp"
 
 namespace canopy {
@@ -453,6 +454,39 @@ TEST_F(RenderGL, TerrainTilesOutsideTheViewAreSkipped) {
   std::printf("terrain: %zu of %zu triangles drawn from a corner\n", culled, all);
   EXPECT_LT(culled, all / 4) << "from the corner most tiles are outside the view";
   EXPECT_GT(culled, 0u);
+}
+
+// On llvmpipe (no timer queries) a view times its first kTimedWarmup frames and then one in
+// kTimedEvery, so that timing does not serialise every frame.
+TEST_F(RenderGL, SoftwareTimingSamplesFrames) {
+  engine::Engine eng(*forest_);
+  std::string err;
+  ASSERT_TRUE(eng.init({}, err)) << err;
+  engine::View view = eng.make_view();
+  gl::Framebuffer fb(64, 48);
+  const bool software = std::string(reinterpret_cast<const char*>(glGetString(GL_RENDERER))).find("llvmpipe") !=
+                        std::string::npos;
+  const uint64_t frames = engine::kTimedWarmup + 3 * engine::kTimedEvery;
+  uint64_t timed = 0;
+  for (uint64_t f = 0; f < frames; ++f)
+    timed += eng.render(view, {overview(*forest_), engine::Mode::Impostor, 20.0f, double(f) * 50.0, 0.0f}, fb).timed;
+  EXPECT_EQ(timed, software ? engine::kTimedWarmup + 3 : frames);
+
+  gl::GpuTimer timer(false);
+  int results = 0;
+  timer.set_sampling(false);
+  timer.begin({});
+  timer.end();
+  timer.collect([&](const gl::TimerTag&, double) { ++results; });
+  EXPECT_EQ(results, 0) << "an unsampled measurement records nothing";
+  timer.set_sampling(true);
+  timer.begin({});
+  timer.end();
+  timer.collect([&](const gl::TimerTag&, double ms) {
+    ++results;
+    EXPECT_GE(ms, 0.0);
+  });
+  EXPECT_EQ(results, 1);
 }
 
 TEST_F(RenderGL, FarClustersBecomeOneImpostorEach) {
