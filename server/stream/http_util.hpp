@@ -62,6 +62,10 @@ class ServerMetrics {
   ServerMetrics();
   void frame_sent(std::size_t bytes, double frame_s, double render_s, double encode_s, double latency_s);
   void frame_dropped();
+  // Render thread, every frame rendered (sent or not): the parts of render + readback. A
+  // negative part is not known for this frame (bake and draw are exact only in the engine's
+  // timed frames, see engine::FrameStats::timed) and is not observed.
+  void render_parts(double plan_s, double bake_s, double draw_s, double readback_s);
   void session_opened();
   void session_rejected(std::string_view reason);  // full, unauthorized, ...
   void session_timed_out();                        // idle timeout (1008 idle_timeout)
@@ -80,6 +84,7 @@ class ServerMetrics {
   std::uint64_t timed_out_ = 0, nonfinite_ = 0;
   std::uint64_t cache_bytes_ = 0, cache_entries_ = 0, atlas_bytes_ = 0, budget_bytes_ = 0;
   Histogram frame_, render_, encode_, latency_;
+  Histogram plan_, bake_, draw_, readback_;
 };
 
 }  // namespace canopy::stream

@@ -180,9 +180,12 @@ void RenderLoop::render_main() {
     req.now_ms = double(t0) / 1000.0;
     req.last_frame_ms = vit->second.last_frame_ms;
     const engine::FrameStats st = eng->render(vit->second.view, req, fit->second);
+    const std::int64_t tr = now_us();
     gl::Readback::read_now(fit->second, job.image);
     const std::int64_t t1 = now_us();
     job.render_ms = ms_between(t0, t1);
+    metrics_.render_parts(st.plan_ms / 1000.0, st.timed ? st.bake_ms / 1000.0 : -1.0,
+                          st.timed ? st.draw_ms / 1000.0 : -1.0, ms_between(tr, t1) / 1000.0);
     vit->second.last_frame_ms = float(job.render_ms);
     const impostor::MetricsReport m = vit->second.view.metrics();
     {

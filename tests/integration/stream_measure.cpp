@@ -126,6 +126,21 @@ int main(int argc, char** argv) {
   j["frame_kib_mean"] = mean(bytes) / 1024.0;
   j["camera_messages"] = seq;
   if (!stats.empty()) j["last_stats"] = stats.back();
+  // The server's own breakdown of render + readback, mean per frame over its whole run (the
+  // warm-up included): canopy_render_*_seconds_{sum,count} from /metrics.
+  const auto metrics = canopy::itest::http_request(port, "GET", "/metrics");
+  nlohmann::json parts = nlohmann::json::object();
+  for (const char* part : {"plan", "bake", "draw", "readback"}) {
+    const std::string name = std::string("canopy_render_") + part + "_seconds_";
+    double sum = 0, count = 0;
+    for (std::size_t at = 0; (at = metrics.body.find(name, at)) != std::string::npos; at += name.size()) {
+      const std::size_t v = metrics.body.find(' ', at);
+      if (metrics.body.compare(at + name.size(), 3, "sum") == 0) sum = std::atof(metrics.body.c_str() + v + 1);
+      if (metrics.body.compare(at + name.size(), 5, "count") == 0) count = std::atof(metrics.body.c_str() + v + 1);
+    }
+    if (count > 0) parts[part] = 1000.0 * sum / count;
+  }
+  j["server_render_parts_mean_ms"] = parts;
   std::printf("%s\n", j.dump(2).c_str());
   return 0;
 }
