@@ -42,6 +42,16 @@ bool percent_decode(std::string_view in, std::string& out);
 inline constexpr std::string_view kContentSecurityPolicy =
     "default-src 'self'; connect-src 'self' ws: wss:; img-src 'self' blob: data:; "
     "style-src 'self' 'unsafe-inline'; object-src 'none'; base-uri 'none'; frame-ancestors 'none'";
+struct HeaderLine {
+  const char* name;  // lower case, with the colon, as lws_add_http_header_by_name wants it
+  std::string_view value;
+};
+// The security headers of every response: generated ones and static files alike.
+inline constexpr HeaderLine kSecurityHeaders[] = {
+    {"x-content-type-options:", "nosniff"},
+    {"content-security-policy:", kContentSecurityPolicy},
+    {"referrer-policy:", "no-referrer"},
+};
 
 // A Prometheus histogram with fixed upper bounds (seconds).
 class Histogram {

@@ -332,11 +332,10 @@ int Server::Impl::respond_headers(lws* wsi, unsigned status, const char* content
     return lws_add_http_header_by_name(wsi, reinterpret_cast<const unsigned char*>(name),
                                        reinterpret_cast<const unsigned char*>(value.data()), int(value.size()), &p, end);
   };
-  if (lws_add_http_common_headers(wsi, status, content_type, length, &p, end) ||
-      add("x-content-type-options:", "nosniff") || add("content-security-policy:", kContentSecurityPolicy) ||
-      add("cache-control:", cache_control) || add("referrer-policy:", "no-referrer") ||
-      lws_finalize_http_header(wsi, &p, end))
-    return -1;
+  if (lws_add_http_common_headers(wsi, status, content_type, length, &p, end)) return -1;
+  for (const HeaderLine& h : kSecurityHeaders)
+    if (add(h.name, h.value)) return -1;
+  if (add("cache-control:", cache_control) || lws_finalize_http_header(wsi, &p, end)) return -1;
   if (body) {
     std::memcpy(p, body->data(), body->size());
     p += body->size();
@@ -400,9 +399,9 @@ int Server::Impl::on_http(lws* wsi, const char* uri_c) {
     if (ec) return reply(404, "text/plain; charset=utf-8", "not found\n");
     return respond_headers(wsi, 200, f.mime.c_str(), std::size_t(size), "no-cache", nullptr);
   }
-  std::string extra = "x-content-type-options: nosniff\r\ncontent-security-policy: ";
-  extra += kContentSecurityPolicy;
-  extra += "\r\ncache-control: no-cache\r\nreferrer-policy: no-referrer\r\n";
+  std::string extra;
+  for (const HeaderLine& h : kSecurityHeaders) (((extra += h.name) += ' ') += h.value) += "\r\n";
+  extra += "cache-control: no-cache\r\n";
   const int n = lws_serve_http_file(wsi, f.path.c_str(), f.mime.c_str(), extra.c_str(), int(extra.size()));
   if (n < 0 || (n > 0 && lws_http_transaction_completed(wsi))) return -1;
   return 0;
