@@ -7,6 +7,8 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <string>
+#include <string_view>
 
 namespace canopy::load {
 
@@ -37,12 +39,17 @@ constexpr Rgba kGrid{225, 225, 225, 255};
 constexpr Rgba kFps{31, 119, 180, 255};
 constexpr Rgba kLatency{255, 127, 14, 255};
 
-// 3x5 glyphs, rows top to bottom, bit 2 = left column. Digits, '.', '-'.
-constexpr std::array<std::array<std::uint8_t, 5>, 12> kGlyphs{{
+// 3x5 glyphs, rows top to bottom, bit 2 = left column: digits, '.', '-', then the capitals
+// the axis titles use (kLetters, in order).
+constexpr std::array<std::array<std::uint8_t, 5>, 23> kGlyphs{{
     {7, 5, 5, 5, 7}, {2, 6, 2, 2, 7}, {7, 1, 7, 4, 7}, {7, 1, 7, 1, 7}, {5, 5, 7, 1, 1},
     {7, 4, 7, 1, 7}, {7, 4, 7, 5, 7}, {7, 1, 1, 1, 1}, {7, 5, 7, 5, 7}, {7, 5, 7, 1, 7},
     {0, 0, 0, 0, 2}, {0, 0, 7, 0, 0},
+    {7, 4, 4, 4, 7}, {7, 4, 6, 4, 7}, {7, 4, 6, 4, 4}, {7, 2, 2, 2, 7}, {4, 4, 4, 4, 7},
+    {5, 7, 5, 5, 5}, {6, 5, 5, 5, 5}, {7, 5, 7, 4, 4}, {7, 4, 7, 1, 7}, {7, 2, 2, 2, 2},
+    {5, 5, 5, 5, 7},
 }};
+constexpr std::string_view kLetters = "CEFILMNPSTU";  // glyphs 12.. (anything else: blank)
 
 class Canvas {
  public:
@@ -69,10 +76,15 @@ class Canvas {
       if (e2 <= dx) err += dx, y0 += sy;
     }
   }
-  // Text of digits, '.' and '-', scale 2: each glyph 6x10 pixels plus 2 of spacing.
+  // Text of digits, '.', '-' and kLetters, scale 2: each glyph 6x10 pixels plus 2 of spacing.
   void text(int x, int y, const std::string& s, Rgba c) {
     for (char ch : s) {
-      const int g = ch == '.' ? 10 : ch == '-' ? 11 : (ch >= '0' && ch <= '9') ? ch - '0' : -1;
+      const std::size_t letter = kLetters.find(ch);
+      const int g = ch == '.'                     ? 10
+                    : ch == '-'                   ? 11
+                    : (ch >= '0' && ch <= '9')    ? ch - '0'
+                    : letter != std::string_view::npos ? 12 + static_cast<int>(letter)
+                                                  : -1;
       if (g >= 0)
         for (int r = 0; r < 5; ++r)
           for (int col = 0; col < 3; ++col)
@@ -114,6 +126,8 @@ struct Frame {
   }
 };
 
+const std::string kTitleFps = "FPS", kTitleLatency = "P95 MS", kTitleClients = "CLIENTS";
+
 void draw_axes(Canvas& c, const Frame& f, const std::vector<int>& xs) {
   constexpr int kTicks = 5;
   for (int i = 0; i <= kTicks; ++i) {
@@ -135,6 +149,10 @@ void draw_axes(Canvas& c, const Frame& f, const std::vector<int>& xs) {
   c.line(f.left, f.bottom, f.right, f.bottom, kAxis, 2);
   c.line(f.left, f.top, f.left, f.bottom, kFps, 2);
   c.line(f.right, f.top, f.right, f.bottom, kLatency, 2);
+  // Titles: each y axis's above it, in its series' colour; the x axis's below the tick labels.
+  c.text(f.left - Canvas::text_width(kTitleFps) / 2, f.top - 16, kTitleFps, kFps);
+  c.text(f.right - Canvas::text_width(kTitleLatency) / 2, f.top - 16, kTitleLatency, kLatency);
+  c.text((f.left + f.right - Canvas::text_width(kTitleClients)) / 2, f.bottom + 24, kTitleClients, kAxis);
 }
 
 void draw_series(Canvas& c, const Frame& f, const std::vector<int>& xs,
@@ -293,7 +311,7 @@ image::Image plot_capacity(const std::vector<StepResult>& steps, int width, int 
     fps.push_back(t.fps);
     p95.push_back(t.latency.p95);
   }
-  Frame f{60, width - 60, 20, height - 40, 0.0, 1.0, 1.0, 1.0};
+  Frame f{60, width - 60, 24, height - 40, 0.0, 1.0, 1.0, 1.0};
   if (!xs.empty()) {
     f.xmin = *std::min_element(xs.begin(), xs.end());
     f.xmax = *std::max_element(xs.begin(), xs.end());

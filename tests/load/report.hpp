@@ -34,7 +34,8 @@ std::string summary_table(const StepResult& step);
 std::string capacity_table(const std::vector<StepResult>& steps);
 
 // Capacity curve: aggregate FPS (blue, left axis) and p95 latency (orange, right axis) against
-// clients; axes with tick marks and small digit labels. width/height in pixels (>= 160x120).
+// clients; axes with tick marks, small digit labels and titles (FPS, P95 MS, CLIENTS).
+// width/height in pixels (>= 160x120).
 image::Image plot_capacity(const std::vector<StepResult>& steps, int width = 640, int height = 400);
 
 // Atomic writes; false with error set.

@@ -121,6 +121,20 @@ TEST(Plot, DrawsBothSeriesAndAxes) {
   EXPECT_GT(count_colour(img, 31, 119, 180), 100u);   // fps series + left axis
   EXPECT_GT(count_colour(img, 255, 127, 14), 100u);   // latency series + right axis
   EXPECT_GT(count_colour(img, 255, 255, 255), 400u * 300u / 2);  // mostly background
+  // Axis titles: the FPS title above the left axis (x 60, top 24) in the series' colour, the
+  // latency title above the right axis, CLIENTS under the tick labels (rows 284-294).
+  const auto count_in = [&](int x0, int y0, int x1, int y1, int r, int g, int b) {
+    std::size_t n = 0;
+    for (int y = y0; y < y1; ++y)
+      for (int x = x0; x < x1; ++x) {
+        const std::uint8_t* p = img.pixels.data() + (std::size_t(y) * std::size_t(img.width) + std::size_t(x)) * 4;
+        n += p[0] == r && p[1] == g && p[2] == b;
+      }
+    return n;
+  };
+  EXPECT_GT(count_in(40, 6, 80, 18, 31, 119, 180), 40u);
+  EXPECT_GT(count_in(310, 6, 370, 18, 255, 127, 14), 40u);
+  EXPECT_GT(count_in(160, 284, 240, 296, 40, 40, 40), 60u);
   const canopy::image::Image empty = cl::plot_capacity({}, 10, 10);  // grown to the minimum
   EXPECT_EQ(empty.width, 160);
 }
