@@ -159,7 +159,8 @@ int run(const Options& o) {
   double excluded_ms = 0, last_frame_ms = 0;  // time spent on references/saving: off the clock
   long long frames = 0, timed_frames = 0;
   size_t true_objects = 0, impostor_objects = 0;
-  double sum_terrain = 0, sum_true = 0, sum_quads = 0, sum_tris = 0, sum_plan = 0, sum_bake = 0, sum_draw = 0, sum_bakes = 0, sum_critical = 0, sum_clusters = 0;
+  double sum_terrain = 0, sum_true = 0, sum_quads = 0, sum_tris = 0, sum_plan = 0, sum_bake = 0,
+         sum_draw = 0, sum_bakes = 0, sum_critical = 0, sum_clusters = 0;
   const Clock::time_point start = Clock::now();
   for (;;) {
     const double t_s = o.fixed_dt > 0 ? double(frames) * o.fixed_dt
@@ -253,9 +254,13 @@ int run(const Options& o) {
   // Times: means over the timed frames, whose parts are exact (on llvmpipe those frames also
   // pay for the timing; the frame rate above is over all frames). Counts: over all frames.
   j["breakdown_ms"] = {{"timed_frames", timed_frames},
-                       {"plan", sum_plan / nt}, {"bake", sum_bake / nt}, {"draw", sum_draw / nt},
-                       {"draw_true", sum_true / nt}, {"draw_quads", sum_quads / nt},
-                       {"bakes_per_frame", sum_bakes / nf}, {"critical_per_frame", sum_critical / nf},
+                       {"plan", sum_plan / nt},
+                       {"bake", sum_bake / nt},
+                       {"draw", sum_draw / nt},
+                       {"draw_true", sum_true / nt},
+                       {"draw_quads", sum_quads / nt},
+                       {"bakes_per_frame", sum_bakes / nf},
+                       {"critical_per_frame", sum_critical / nf},
                        {"cluster_impostors_per_frame", sum_clusters / nf}};
   auto or_null = [&](auto v) { return imp ? nlohmann::json(v) : nlohmann::json(nullptr); };
   j["impostors_displayed"] = or_null(m.impostors_displayed);

@@ -39,9 +39,11 @@
 namespace canopy::engine {
 
 enum class Mode { True, Impostor };
-
-inline constexpr uint64_t kTimedWarmup = 16, kTimedEvery = 4;
 const char* mode_name(Mode m);
+
+// Without timer queries (llvmpipe) a View times its first kTimedWarmup frames, then one in
+// kTimedEvery (see FrameStats::timed).
+inline constexpr uint64_t kTimedWarmup = 16, kTimedEvery = 4;
 
 struct FrameRequest {
   scene::Camera camera;

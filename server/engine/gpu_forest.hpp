@@ -22,8 +22,9 @@ class GpuForest {
   size_t model_count() const { return meshes_.size(); }
   // The given instances at their model's coarsest LOD, one batch per model that has any; the
   // instances are copied into `storage`, which must outlive the batches.
-  std::vector<gl::TreeBatch> coarsest_batches(std::span<const uint32_t> instances,
-                                              std::vector<std::vector<gl::InstanceGPU>>& storage) const;
+  std::vector<gl::TreeBatch> coarsest_batches(
+      std::span<const uint32_t> instances,
+      std::vector<std::vector<gl::InstanceGPU>>& storage) const;
 
  private:
   std::vector<std::vector<gl::GpuMesh>> meshes_;  // [model][lod]

@@ -113,7 +113,8 @@ void main() {
 bool box_in_frustum(const glm::mat4& m, const glm::vec3& lo, const glm::vec3& hi) {
   int out[6] = {0, 0, 0, 0, 0, 0};
   for (int k = 0; k < 8; ++k) {
-    const glm::vec4 c = m * glm::vec4(k & 1 ? hi.x : lo.x, k & 2 ? hi.y : lo.y, k & 4 ? hi.z : lo.z, 1.0f);
+    const glm::vec4 c =
+        m * glm::vec4(k & 1 ? hi.x : lo.x, k & 2 ? hi.y : lo.y, k & 4 ? hi.z : lo.z, 1.0f);
     out[0] += c.x < -c.w;
     out[1] += c.x > c.w;
     out[2] += c.y < -c.w;
@@ -150,7 +151,8 @@ GpuTerrain::GpuTerrain(const TerrainArrays& a) : count_(GLsizei(a.indices.size()
       const glm::vec3 p = pos(a.indices[3 * t + size_t(k)]);
       c += glm::vec2(p.x, p.z) / 3.0f;
     }
-    const glm::ivec2 cell = glm::clamp(glm::ivec2((c - lo) / extent * float(kTiles)), 0, kTiles - 1);
+    const glm::ivec2 cell =
+        glm::clamp(glm::ivec2((c - lo) / extent * float(kTiles)), 0, kTiles - 1);
     tile_of[t] = cell.y * kTiles + cell.x;
     per_tile[size_t(tile_of[t])] += 3;
   }

@@ -10,12 +10,13 @@
 //   r.begin(fb, view, proj, eye);                  // clears to the sky colour
 //   r.draw_terrain(terrain);                       // optional
 //   r.draw_trees(batches);                         // opaque true geometry
-//   atlas.draw(quads, view, proj);                 // blended impostors, back to front
+//   atlas.draw(quads, view_proj, eye);             // impostor quads, alpha-tested, front to back
 // DOES NOT
 //   Decide anything (which trees are true or impostored is the planner's job), cull trees, or
 //   read pixels back (readback.hpp). The terrain is the exception: it is cut into tiles at
 //   upload and only the tiles in the view frustum are drawn (one multi-draw), because llvmpipe
-//   pays for every triangle submitted, visible or not. No state leaks between frames except GL bindings.
+//   pays for every triangle submitted, visible or not. No state leaks between frames except
+//   GL bindings.
 // THREADING
 //   Render thread only (the thread owning the Context).
 #pragma once
@@ -131,7 +132,8 @@ class ForestRenderer {
   glm::vec3 eye_{0.0f};  // camera position of the current target (for distance-based LODs)
   size_t triangles_ = 0, terrain_triangles_ = 0;
   bool terrain_culling_ = true;
-  std::vector<GLsizei> tile_count_;  // draw_terrain's multi-draw ranges (kept: no per-frame allocation)
+  std::vector<GLsizei>
+      tile_count_;  // draw_terrain's multi-draw ranges (kept: no per-frame allocation)
   std::vector<const void*> tile_first_;
   TreeShading shading_;
   std::vector<InstanceGPU> staging_;

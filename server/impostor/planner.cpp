@@ -225,7 +225,8 @@ float Planner::analyse(const FrameInput& in) {
   for (std::size_t i = 0; i < in.objects.size(); ++i) {
     analyse_one(in.objects[i], work_[i]);
     draw_ms += static_cast<double>(work_[i].est_ms);
-    if (!work_[i].critical && work_[i].fit.id == kNoEntry) unbaked_ms += static_cast<double>(work_[i].est_ms);
+    if (!work_[i].critical && work_[i].fit.id == kNoEntry)
+      unbaked_ms += static_cast<double>(work_[i].est_ms);
     if (gremm) note_candidate(static_cast<std::uint32_t>(i));
   }
   plan_.unbaked_draw_ms = static_cast<float>(unbaked_ms);
@@ -333,10 +334,10 @@ void Planner::select_gremm(float free_ms) {
   std::make_heap(options_.begin(), options_.end(), by_ratio);
   // The floor is only worth what it can save: drawing the objects that have no impostor. Once
   // every object has one, frames whose draws fill the budget get the forced bakes alone.
-  float remaining =
-      cfg_.min_bake_fraction > 0.0f
-          ? std::max(free_ms, std::min(cfg_.min_bake_fraction * plan_.budget_ms, plan_.unbaked_draw_ms))
-          : free_ms;
+  float remaining = cfg_.min_bake_fraction > 0.0f
+                        ? std::max(free_ms, std::min(cfg_.min_bake_fraction * plan_.budget_ms,
+                                                     plan_.unbaked_draw_ms))
+                        : free_ms;
   const auto max_bakes = static_cast<std::size_t>(cfg_.max_bakes_per_frame);
   const auto min_bakes = static_cast<std::size_t>(cfg_.min_bakes_per_frame);
   while (!options_.empty() && chosen_.size() < max_bakes) {

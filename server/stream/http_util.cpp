@@ -147,8 +147,14 @@ void counter(std::string& out, const char* name, const char* help, std::uint64_t
 }  // namespace
 
 ServerMetrics::ServerMetrics()
-    : frame_(time_buckets()), render_(time_buckets()), encode_(time_buckets()), latency_(time_buckets()),
-      plan_(time_buckets()), bake_(time_buckets()), draw_(time_buckets()), readback_(time_buckets()) {}
+    : frame_(time_buckets()),
+      render_(time_buckets()),
+      encode_(time_buckets()),
+      latency_(time_buckets()),
+      plan_(time_buckets()),
+      bake_(time_buckets()),
+      draw_(time_buckets()),
+      readback_(time_buckets()) {}
 
 void ServerMetrics::frame_sent(std::size_t bytes, double frame_s, double render_s, double encode_s,
                                double latency_s) {
@@ -163,7 +169,8 @@ void ServerMetrics::frame_sent(std::size_t bytes, double frame_s, double render_
 
 void ServerMetrics::render_parts(double plan_s, double bake_s, double draw_s, double readback_s) {
   std::lock_guard lock(mu_);
-  for (auto [h, v] : {std::pair{&plan_, plan_s}, {&bake_, bake_s}, {&draw_, draw_s}, {&readback_, readback_s}})
+  for (auto [h, v] :
+       {std::pair{&plan_, plan_s}, {&bake_, bake_s}, {&draw_, draw_s}, {&readback_, readback_s}})
     if (v >= 0.0) h->observe(v);
 }
 
@@ -232,12 +239,15 @@ std::string ServerMetrics::prometheus(int sessions, int capacity) const {
   render_.write(out, "canopy_render_seconds", "Render + readback time per frame.");
   encode_.write(out, "canopy_encode_seconds", "JPEG encode time per frame.");
   latency_.write(out, "canopy_latency_seconds", "Camera received -> frame sent.");
-  plan_.write(out, "canopy_render_plan_seconds", "Part of render: impostor planning (importance, lookup, plan).");
+  plan_.write(out, "canopy_render_plan_seconds",
+              "Part of render: impostor planning (importance, lookup, plan).");
   bake_.write(out, "canopy_render_bake_seconds",
               "Part of render: impostor re-renders (bakes and their mipmaps); timed frames only.");
   draw_.write(out, "canopy_render_draw_seconds",
-              "Part of render: drawing the frame (terrain, true trees, impostor quads); timed frames only.");
-  readback_.write(out, "canopy_render_readback_seconds", "Part of render: reading the frame back to memory.");
+              "Part of render: drawing the frame (terrain, true trees, impostor quads); timed "
+              "frames only.");
+  readback_.write(out, "canopy_render_readback_seconds",
+                  "Part of render: reading the frame back to memory.");
   return out;
 }
 

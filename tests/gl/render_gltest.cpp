@@ -464,12 +464,16 @@ TEST_F(RenderGL, SoftwareTimingSamplesFrames) {
   ASSERT_TRUE(eng.init({}, err)) << err;
   engine::View view = eng.make_view();
   gl::Framebuffer fb(64, 48);
-  const bool software = std::string(reinterpret_cast<const char*>(glGetString(GL_RENDERER))).find("llvmpipe") !=
-                        std::string::npos;
+  const bool software =
+      std::string(reinterpret_cast<const char*>(glGetString(GL_RENDERER))).find("llvmpipe") !=
+      std::string::npos;
   const uint64_t frames = engine::kTimedWarmup + 3 * engine::kTimedEvery;
   uint64_t timed = 0;
   for (uint64_t f = 0; f < frames; ++f)
-    timed += eng.render(view, {overview(*forest_), engine::Mode::Impostor, 20.0f, double(f) * 50.0, 0.0f}, fb).timed;
+    timed +=
+        eng.render(view,
+                   {overview(*forest_), engine::Mode::Impostor, 20.0f, double(f) * 50.0, 0.0f}, fb)
+            .timed;
   EXPECT_EQ(timed, software ? engine::kTimedWarmup + 3 : frames);
 
   gl::GpuTimer timer(false);

@@ -133,10 +133,13 @@ int main(int argc, char** argv) {
   for (const char* part : {"plan", "bake", "draw", "readback"}) {
     const std::string name = std::string("canopy_render_") + part + "_seconds_";
     double sum = 0, count = 0;
-    for (std::size_t at = 0; (at = metrics.body.find(name, at)) != std::string::npos; at += name.size()) {
+    for (std::size_t at = 0; (at = metrics.body.find(name, at)) != std::string::npos;
+         at += name.size()) {
       const std::size_t v = metrics.body.find(' ', at);
-      if (metrics.body.compare(at + name.size(), 3, "sum") == 0) sum = std::atof(metrics.body.c_str() + v + 1);
-      if (metrics.body.compare(at + name.size(), 5, "count") == 0) count = std::atof(metrics.body.c_str() + v + 1);
+      if (metrics.body.compare(at + name.size(), 3, "sum") == 0)
+        sum = std::atof(metrics.body.c_str() + v + 1);
+      if (metrics.body.compare(at + name.size(), 5, "count") == 0)
+        count = std::atof(metrics.body.c_str() + v + 1);
     }
     if (count > 0) parts[part] = 1000.0 * sum / count;
   }

@@ -152,7 +152,8 @@ void draw_axes(Canvas& c, const Frame& f, const std::vector<int>& xs) {
   // Titles: each y axis's above it, in its series' colour; the x axis's below the tick labels.
   c.text(f.left - Canvas::text_width(kTitleFps) / 2, f.top - 16, kTitleFps, kFps);
   c.text(f.right - Canvas::text_width(kTitleLatency) / 2, f.top - 16, kTitleLatency, kLatency);
-  c.text((f.left + f.right - Canvas::text_width(kTitleClients)) / 2, f.bottom + 24, kTitleClients, kAxis);
+  c.text((f.left + f.right - Canvas::text_width(kTitleClients)) / 2, f.bottom + 24, kTitleClients,
+         kAxis);
 }
 
 void draw_series(Canvas& c, const Frame& f, const std::vector<int>& xs,

@@ -208,7 +208,8 @@ TEST(ImpostorPlanner, MinBakeFractionReservesBakeTimeWhenDrawsFillTheFrame) {
     size_t bakes;
     bool forced;
   };
-  for (const Case& k : {Case{0.3f, 1.0f, 4, false}, Case{0.3f, 0.5f, 1, false}, Case{-1.0f, 1.0f, 1, true}}) {
+  for (const Case& k :
+       {Case{0.3f, 1.0f, 4, false}, Case{0.3f, 0.5f, 1, false}, Case{-1.0f, 1.0f, 1, true}}) {
     Config c = quiet_config();
     c.initial_true_ms = 10.0f;
     c.initial_bake_ms = 2.0f;
@@ -222,7 +223,8 @@ TEST(ImpostorPlanner, MinBakeFractionReservesBakeTimeWhenDrawsFillTheFrame) {
     EXPECT_EQ(p.critical, 3u);
     EXPECT_LT(p.free_ms, 0.0f);
     EXPECT_NEAR(p.unbaked_draw_ms, 5.0f * k.far_true_ms, 1e-4f);
-    ASSERT_EQ(p.bakes.size(), k.bakes) << "fraction " << k.fraction << ", far trees " << k.far_true_ms << " ms";
+    ASSERT_EQ(p.bakes.size(), k.bakes)
+        << "fraction " << k.fraction << ", far trees " << k.far_true_ms << " ms";
     for (const BakeItem& b : p.bakes) EXPECT_EQ(b.forced, k.forced);
   }
 }

@@ -127,7 +127,8 @@ TEST(Plot, DrawsBothSeriesAndAxes) {
     std::size_t n = 0;
     for (int y = y0; y < y1; ++y)
       for (int x = x0; x < x1; ++x) {
-        const std::uint8_t* p = img.pixels.data() + (std::size_t(y) * std::size_t(img.width) + std::size_t(x)) * 4;
+        const std::uint8_t* p =
+            img.pixels.data() + (std::size_t(y) * std::size_t(img.width) + std::size_t(x)) * 4;
         n += p[0] == r && p[1] == g && p[2] == b;
       }
     return n;
