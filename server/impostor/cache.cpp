@@ -149,7 +149,8 @@ inline Cache::Prepared Cache::prepare(const FitQuery& q) const {
   return p;
 }
 
-// Equation 5.8 over 5.9/5.12/5.14/5.18, written out for speed; agrees with object_quality().
+// Equation 5.8 over 5.9/5.12/5.14/5.18, written out for speed; agrees with object_quality()
+// (the LOD aspect in its on-screen form, gamma_lod(quality, ri*, k_lod_px)).
 inline float Cache::base_quality(const CacheEntry& e, const FitQuery& q, const Prepared& p) const {
   float persp = 0.0f;
   if (p.persp_ok && e.distance > p.c_lo) {
@@ -163,7 +164,8 @@ inline float Cache::base_quality(const CacheEntry& e, const FitQuery& q, const P
     const float inv_ri_star = q.ri_star > 0.0f ? 1.0f / q.ri_star : 0.0f;
     res = (t * inv_ri_star) * (t * inv_ri_star);
   }
-  return w_persp_ * persp + w_lod_ * e.lod_quality + w_res_ * res;
+  return w_persp_ * persp + w_lod_ * gamma_lod(e.lod_quality, q.ri_star, cfg_.k_lod_px) +
+         w_res_ * res;
 }
 
 inline float Cache::evaluate(const CacheEntry& e, const FitQuery& q, const Prepared& p,

@@ -53,6 +53,11 @@ struct Config {
   float cmax = 0;              // scene quality: weight of the best object [off]    (default 0.25)
   float cmean = 0;             // scene quality: weight of the importance-weighted mean (default 1)
   float lod_quality_step = 0;  // LOD n quality = step^n unless the model says (default 0.7)
+  // LOD aspect from the detail a LOD loses on screen: an LOD keeping the fraction s of the
+  // full model's detail (its quality value) misses (1-s)*ri* pixels' worth on a tree ri*
+  // texels across, and gamma_lod = 1 - (1-s)*ri*/k_lod_px (0 past k). A coarse LOD costs a
+  // far tree little and a near one much. [off: the plain quality value, thesis 5.14]
+  float k_lod_px = 0;  // (default 128)
 
   // --- critical objects -------------------------------------------------------------------
   float critical_threshold = 0;        // importance above this -> true geometry (default 0.7)
@@ -81,6 +86,10 @@ struct Config {
   PlannerKind planner = PlannerKind::gremm;
   float carry_max_fraction = 0;  // carried time bounded by this * frame budget [off] (default 0.5)
   int min_bakes_per_frame = 0;   // never starve: bakes forced per frame [off]        (default 1)
+  // Never starve those that need it: a bake beyond the budget is forced only for an option
+  // that raises its object's quality by at least this; when every impostor is good, the
+  // frame rate wins [off: any improvement]                                    (default 0.25)
+  float forced_min_gain = 0;
   // Never starve, in time: the greedy may spend at least this fraction of the frame budget on
   // bakes even when draws already fill the frame (objects without an impostor are drawn true
   // until baked, which is what fills it: without a floor that state feeds itself), but never

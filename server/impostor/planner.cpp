@@ -53,6 +53,7 @@ struct Planner::Option {
   float benefit = 0.0f;
   float time = 0.0f;
   float q_new = 0.0f;
+  float q_old = 0.0f;
   std::uint32_t work = 0;
   int lod = 0;
 };
@@ -259,7 +260,7 @@ float Planner::new_quality(const Work& w, int lod) const {
 
 float Planner::new_quality(const Work& w, int lod, float res) const {
   Aspects a;  // a fresh impostor: right direction and distance
-  a.lod = gamma_lod(lod_quality_of(w.o->model, lod));
+  a.lod = gamma_lod(lod_quality_of(w.o->model, lod), w.ri_star, cfg_.k_lod_px);
   a.res = res;
   return object_quality(cfg_, a);
 }
@@ -279,7 +280,7 @@ void Planner::push_options(std::uint32_t wi, float q_old, std::vector<Option>& o
     const float benefit = (q_new - q_old) * w.tau;
     if (!(q_new - q_old > kMinGain) || !(benefit > 0.0f)) continue;
     const float time = cost_.bake_ms(w.o->model, lod) - saved;
-    const Option o{benefit / std::max(time, 1e-6f), benefit, time, q_new, wi, lod};
+    const Option o{benefit / std::max(time, 1e-6f), benefit, time, q_new, q_old, wi, lod};
     if (!any || o.ratio > best.ratio) best = o;
     any = true;
   }
@@ -348,6 +349,9 @@ void Planner::select_gremm(float free_ms) {
     if (w.chosen) continue;
     const bool forced = opt.time > remaining;
     if (forced && chosen_.size() >= min_bakes) break;  // the best no longer fits: stop
+    // Forced past the budget only for an object that needs it (the thesis's reason: poor
+    // quality is worse than a slower frame); the next best ratio may.
+    if (forced && opt.q_new - opt.q_old < cfg_.forced_min_gain) continue;
     chosen_.push_back({opt.work, opt.lod, opt.benefit, opt.time, opt.q_new, forced});
     remaining -= opt.time;
     w.chosen = true;
@@ -514,7 +518,7 @@ void Planner::assign() {
       ++plan_.impostors;
     } else {
       rep = {Kind::true_geometry, w.lods - 1, kNoEntry};
-      d.quality = lod_quality_of(w.o->model, w.lods - 1);
+      d.quality = gamma_lod(lod_quality_of(w.o->model, w.lods - 1), w.ri_star, cfg_.k_lod_px);
       d.fallback = true;
       ++plan_.fallbacks;
     }

@@ -17,8 +17,10 @@
 //   free time = budget + carried time - planner overhead (measured with steady_clock) -
 //   estimated draw time; candidates = per impostor in use the object with the largest
 //   (1-q)*tau, plus every object with no impostor (q_old = 0); one option per LOD with
-//   benefit (q_new - q_old)*tau and time phi(model, LOD); greedy by benefit/time until the
-//   best no longer fits; at least min_bakes_per_frame bakes even if nothing fits, and up to
+//   benefit (q_new - q_old)*tau (the LOD aspect by what the LOD loses at the object's size on
+//   screen, quality.hpp) and time phi(model, LOD); greedy by benefit/time until the
+//   best no longer fits; at least min_bakes_per_frame bakes even if nothing fits (for options
+//   that gain at least forced_min_gain: objects that need one), and up to
 //   min_bake_fraction*budget of bake time while objects lack an impostor (never starve; that
 //   floor is capped by those objects' draw time); unspent time is carried to the next frame
 //   (bounded by carry_max_fraction*budget, or, when last_frame_ms is given, the time allotted

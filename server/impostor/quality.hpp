@@ -35,6 +35,10 @@ float gamma_persp(float d_o, float d_r, float c, float k);
 // Eq 5.14 (with 5.13): the quality value of the LOD the impostor was rendered from.
 float gamma_lod(float lod_quality);
 
+// Eq 5.14 by what the LOD loses on screen: e = (1 - lod_quality) * ri* pixels for a tree that
+// needs ri* texels; 1 - e/k if e < k, else 0. k <= 0 gives the plain form above.
+inline float gamma_lod(float lod_quality, float ri_star, float k_px);
+
 // Quality value of LOD `lod` when the model gives none: step^lod (LOD 0 = 1).
 float lod_quality(int lod, float step);
 
@@ -87,6 +91,15 @@ inline float view_angle(glm::vec3 a, glm::vec3 b) {
     return s + s * s * s * (1.0f / 6.0f);
   }
   return safe_acos(dot);
+}
+
+// Inline: the cache evaluates it for every candidate impostor.
+inline float gamma_lod(float lod_quality, float ri_star, float k_px) {
+  const float q = quality_detail::clamp01(lod_quality);
+  if (!(k_px > 0.0f)) return q;
+  if (!(q < 1.0f)) return 1.0f;  // nothing lost, however large the tree
+  const float e = (1.0f - q) * (std::isfinite(ri_star) ? std::max(ri_star, 0.0f) : 3.0e38f);
+  return e < k_px ? quality_detail::clamp01(1.0f - e / k_px) : 0.0f;
 }
 
 // Inline: the planner asks for every object of every frame.

@@ -229,6 +229,70 @@ TEST(ImpostorPlanner, MinBakeFractionReservesBakeTimeWhenDrawsFillTheFrame) {
   }
 }
 
+TEST(ImpostorPlanner, CoarseLodsAreBakedForFarTreesNotNearOnes) {
+  // Model 0 with three LODs of quality 1, 0.49, 0.37 whose bakes cost 1.2, 1.0 and 0.9 ms.
+  // Weights 1/0.5/1/0.5 (sum 3); a fresh impostor has dir = persp = res = 1, so q = (2 +
+  // gamma_lod) / 3 and, with nothing drawn true to save, ratio = q * tau / time. tan_half_h =
+  // tan(30) * 4/3 = 0.770, so ri* = 800 * 8 / (2 d 0.770):
+  // - near, d = 12: ri* = 346. On screen: LOD1 e = 0.51 * 346 >= 128 and LOD2 too, q = 2/3;
+  //   ratios 1/1.2 = 0.83, 0.67/1.0, 0.67/0.9 = 0.74: LOD 0. Plain (off): q = 0.83 and 0.79,
+  //   ratios 0.83, 0.83, 0.88: LOD 2.
+  // - far, d = 80: ri* = 52. LOD1 e = 26.5, gamma 0.793, q = 0.931; LOD2 e = 32.8, gamma
+  //   0.744, q = 0.915; ratios 0.83, 0.93, 1.02: LOD 2 (and LOD 2 with the plain form).
+  for (float k : {0.0f, -1.0f}) {  // default (128 px), off
+    Config c = quiet_config();
+    c.k_lod_px = k;
+    c.critical_threshold = 1.0f;  // only the distance rule: both trees are planned
+    c.initial_true_ms = 1e-3f;    // nothing drawn true worth saving
+    RecordingDevice dev;
+    Planner planner(c);
+    planner.set_lod_quality(0, {1.0f, 0.49f, 0.37f});
+    planner.cost().observe_bake(0, 0, 1.2f);
+    planner.cost().observe_bake(0, 1, 1.0f);
+    planner.cost().observe_bake(0, 2, 0.9f);
+    const std::vector<VisibleObject> objs = {tree(0, {0, 0, -12}, 0, 3),
+                                             tree(1, {4, 0, -80}, 0, 3)};
+    const FramePlan& p = planner.plan(input(camera_at({0, 0, 0}), objs, 50.0f), dev);
+    ASSERT_EQ(p.bakes.size(), 2u) << "k " << k;
+    for (const BakeItem& b : p.bakes) {
+      const bool near = b.request.object == 0;
+      EXPECT_EQ(b.request.lod, near && k == 0.0f ? 0 : 2) << (near ? "near" : "far") << ", k " << k;
+    }
+  }
+}
+
+TEST(ImpostorPlanner, NoForcedBakeWhenEveryImpostorIsGood) {
+  // Frame 1 bakes the far tree (60 m ahead, LOD 0, q = 1). Frame 2: the camera steps 1 m
+  // aside (direction error atan(1/60) = 0.95 deg: gamma_dir 0.952, q about 0.98) and three
+  // critical trees eat the budget. A re-bake would gain about 0.02, below forced_min_gain
+  // (0.25): no bake is forced. With the gate off, any gain is forced.
+  for (float gate : {0.0f, -1.0f}) {
+    Config c = quiet_config();
+    c.initial_true_ms = 10.0f;
+    c.min_bake_fraction = -1.0f;
+    c.forced_min_gain = gate;
+    RecordingDevice dev;
+    Planner planner(c);
+    const FramePlan& p1 =
+        planner.plan(input(camera_at({0, 0, 0}), {tree(3, {0, 0, -60}, 1)}, 100.0f, 0.0), dev);
+    ASSERT_EQ(p1.bakes.size(), 1u);
+    const std::vector<VisibleObject> objs = {tree(0, {4, 0, 0}), tree(1, {-2, 0, 0}),
+                                             tree(2, {1, 0, 3}), tree(3, {0, 0, -60}, 1)};
+    const FramePlan& p2 = planner.plan(input(camera_at({1, 0, 0}), objs, 10.0f, 16.0), dev);
+    EXPECT_EQ(p2.critical, 3u);
+    EXPECT_LT(p2.free_ms, 0.0f);
+    EXPECT_EQ(p2.draws[3].current.kind, Kind::impostor);
+    if (gate == 0.0f) {
+      EXPECT_TRUE(p2.bakes.empty());
+      EXPECT_GT(p2.draws[3].quality, 0.95f);  // the old impostor, still good
+      EXPECT_LT(p2.draws[3].quality, 0.999f);
+    } else {
+      ASSERT_EQ(p2.bakes.size(), 1u);
+      EXPECT_TRUE(p2.bakes[0].forced);
+    }
+  }
+}
+
 TEST(ImpostorPlanner, ZeroBudgetStillBakesOnePerFrame) {
   RecordingDevice dev;
   Planner planner(quiet_config());

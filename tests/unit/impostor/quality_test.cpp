@@ -51,6 +51,27 @@ TEST(ImpostorQuality, LodEq514) {
   EXPECT_NEAR(lod_quality(2, 0.7f), 0.49f, 1e-6f);  // 0.7^2
 }
 
+TEST(ImpostorQuality, LodEq514OnScreen) {
+  // An LOD with half the detail on a tree 64 texels across misses 0.5 * 64 = 32 px of 128.
+  EXPECT_NEAR(gamma_lod(0.5f, 64.0f, 128.0f), 0.75f, 1e-6f);
+  EXPECT_NEAR(gamma_lod(0.8f, 40.0f, 128.0f), 1.0f - 8.0f / 128.0f, 1e-6f);
+  EXPECT_FLOAT_EQ(gamma_lod(0.5f, 256.0f, 128.0f), 0.0f);  // e = 128 = k: nothing left
+  EXPECT_FLOAT_EQ(gamma_lod(0.5f, 0.0f, 128.0f), 1.0f);    // nothing on screen to lose
+  // The full LOD loses nothing however near; a coarse one everything at any huge size.
+  EXPECT_FLOAT_EQ(gamma_lod(1.0f, 1e9f, 128.0f), 1.0f);
+  EXPECT_FLOAT_EQ(gamma_lod(0.99f, 1e9f, 128.0f), 0.0f);
+  EXPECT_FLOAT_EQ(gamma_lod(0.99f, INFINITY, 128.0f), 0.0f);
+  // k <= 0 (off) is the thesis's plain quality value.
+  EXPECT_FLOAT_EQ(gamma_lod(0.6f, 500.0f, 0.0f), 0.6f);
+  // Never NaN.
+  for (float q : {NAN, -1.0f, 0.0f, 0.5f, 2.0f})
+    for (float r : {NAN, -5.0f, 0.0f, 1e-6f, 1e7f, INFINITY})
+      for (float k : {NAN, -1.0f, 0.0f, 1e-3f, 128.0f}) {
+        const float g = gamma_lod(q, r, k);
+        EXPECT_TRUE(g >= 0.0f && g <= 1.0f) << q << " " << r << " " << k;
+      }
+}
+
 TEST(ImpostorQuality, ResolutionEq515To518) {
   // rs = 800, wi = 4, d = 10, tan = 1: ws = 2*10*1 = 20, ri* = 800*4/20 = 160.
   EXPECT_NEAR(optimal_texels(800.0f, 4.0f, 10.0f, 1.0f), 160.0f, 1e-3f);
