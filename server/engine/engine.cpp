@@ -373,7 +373,11 @@ FrameStats Engine::render(View& view, const FrameRequest& req, const gl::Framebu
 
   const double td = now_ms();
   renderer_.begin(fb, view_m, proj);
-  if (gpu_->terrain()) renderer_.draw_terrain(*gpu_->terrain());
+  if (const gl::GpuTerrain* terrain = gpu_->terrain()) {
+    gpu_->visible_tiles(scene::Frustum::from_camera(req.camera, aspect, kNearPlane, kFarPlane),
+                        tiles_);
+    renderer_.draw_terrain(*terrain, tiles_);
+  }
   if (req.mode == Mode::True) {
     draw_true(visible_, s);
     s.triangles = renderer_.triangles_drawn();

@@ -138,6 +138,7 @@ class Engine {
   std::unique_ptr<GlImpostorDevice> device_;      // after atlas_: it frees its slots there
   bool use_queries_ = false;
   std::vector<uint32_t> visible_;
+  std::vector<uint32_t> tiles_;  // terrain tiles in view this frame
   std::vector<impostor::VisibleObject> objects_;
   std::vector<std::vector<gl::InstanceGPU>> batch_storage_;  // [model * lods + lod]
   std::vector<gl::QuadDraw> quads_;

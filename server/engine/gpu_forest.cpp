@@ -51,4 +51,12 @@ std::vector<gl::TreeBatch> GpuForest::coarsest_batches(
   return batches;
 }
 
+void GpuForest::visible_tiles(const scene::Frustum& frustum, std::vector<uint32_t>& out) const {
+  out.clear();
+  if (!has_terrain_) return;
+  const std::vector<gl::GpuTerrain::Tile>& tiles = terrain_.tiles();
+  for (uint32_t i = 0; i < tiles.size(); ++i)
+    if (!scene::outside(frustum, scene::Aabb{tiles[i].lo, tiles[i].hi})) out.push_back(i);
+}
+
 }  // namespace canopy::engine

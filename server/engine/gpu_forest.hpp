@@ -8,6 +8,7 @@
 #include "engine/forest.hpp"
 #include "gl/mesh.hpp"
 #include "gl/renderer.hpp"
+#include "scene/culling.hpp"
 
 namespace canopy::engine {
 
@@ -20,6 +21,10 @@ class GpuForest {
   const gl::GpuTerrain* terrain() const { return has_terrain_ ? &terrain_ : nullptr; }
   gl::GpuTerrain* terrain() { return has_terrain_ ? &terrain_ : nullptr; }
   size_t model_count() const { return meshes_.size(); }
+  // The terrain tiles not wholly outside the frustum (indices into terrain()->tiles(),
+  // ascending); none without a terrain. Conservative like the tree culling: a tile is dropped
+  // only when its box lies behind one plane.
+  void visible_tiles(const scene::Frustum& frustum, std::vector<uint32_t>& out) const;
   // The given instances at their model's coarsest LOD, one batch per model that has any; the
   // instances are copied into `storage`, which must outlive the batches.
   std::vector<gl::TreeBatch> coarsest_batches(

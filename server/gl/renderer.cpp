@@ -108,25 +108,6 @@ void main() {
   o_colour = vec4(ground * (0.45 + 0.6 * max(n.y, 0.0) * lit), 1.0);
 })";
 
-// False when the box lies wholly outside one of the six clip planes of `m` (conservative: a
-// box straddling a frustum corner may still be drawn).
-bool box_in_frustum(const glm::mat4& m, const glm::vec3& lo, const glm::vec3& hi) {
-  int out[6] = {0, 0, 0, 0, 0, 0};
-  for (int k = 0; k < 8; ++k) {
-    const glm::vec4 c =
-        m * glm::vec4(k & 1 ? hi.x : lo.x, k & 2 ? hi.y : lo.y, k & 4 ? hi.z : lo.z, 1.0f);
-    out[0] += c.x < -c.w;
-    out[1] += c.x > c.w;
-    out[2] += c.y < -c.w;
-    out[3] += c.y > c.w;
-    out[4] += c.z < -c.w;
-    out[5] += c.z > c.w;
-  }
-  for (int p = 0; p < 6; ++p)
-    if (out[p] == 8) return false;
-  return true;
-}
-
 }  // namespace
 
 GpuTerrain::GpuTerrain(const TerrainArrays& a) : count_(GLsizei(a.indices.size() / 3 * 3)) {
@@ -253,6 +234,14 @@ void ForestRenderer::begin_target(GLuint fbo, int width, int height, const glm::
 }
 
 void ForestRenderer::draw_terrain(const GpuTerrain& terrain) {
+  if (all_tiles_.size() != terrain.tiles().size()) {
+    all_tiles_.resize(terrain.tiles().size());
+    for (std::uint32_t i = 0; i < all_tiles_.size(); ++i) all_tiles_[i] = i;
+  }
+  draw_terrain(terrain, all_tiles_);
+}
+
+void ForestRenderer::draw_terrain(const GpuTerrain& terrain, std::span<const std::uint32_t> tiles) {
   if (!terrain.vao()) return;
   glUseProgram(terrain_prog_);
   glUniformMatrix4fv(glGetUniformLocation(terrain_prog_, "u_view_proj"), 1, GL_FALSE,
@@ -264,13 +253,13 @@ void ForestRenderer::draw_terrain(const GpuTerrain& terrain) {
   glUniform1i(glGetUniformLocation(terrain_prog_, "u_shadow"), 1);
   glUniform3fv(glGetUniformLocation(terrain_prog_, "u_eye"), 1, glm::value_ptr(eye_));
   if (shadow) glBindTextureUnit(1, terrain.shadow());
-  // Tiles whose box lies wholly outside one clip plane are skipped; neighbours drawn are
-  // merged into one range.
+  // Neighbouring tiles are merged into one range.
   tile_first_.clear();
   tile_count_.clear();
   GLsizei run_end = -1;  // index just past the current range
-  for (const GpuTerrain::Tile& t : terrain.tiles()) {
-    if (terrain_culling_ && !box_in_frustum(view_proj_, t.lo, t.hi)) continue;
+  for (const std::uint32_t i : tiles) {
+    if (i >= terrain.tiles().size()) continue;
+    const GpuTerrain::Tile& t = terrain.tiles()[i];
     if (t.first == run_end) {
       tile_count_.back() += t.count;
     } else {

@@ -8,21 +8,22 @@
 // USAGE
 //   ForestRenderer r; if (!r.init(err)) ...;
 //   r.begin(fb, view, proj, eye);                  // clears to the sky colour
-//   r.draw_terrain(terrain);                       // optional
+//   r.draw_terrain(terrain, tiles);                // optional: the tiles the caller culled
 //   r.draw_trees(batches);                         // opaque true geometry
 //   atlas.draw(quads, view_proj, eye);             // impostor quads, alpha-tested, front to back
 // DOES NOT
-//   Decide anything (which trees are true or impostored is the planner's job), cull trees, or
-//   read pixels back (readback.hpp). The terrain is the exception: it is cut into tiles at
-//   upload and only the tiles in the view frustum are drawn (one multi-draw), because llvmpipe
-//   pays for every triangle submitted, visible or not. No state leaks between frames except
-//   GL bindings.
+//   Decide anything (which trees are true or impostored is the planner's job), cull (the
+//   caller picks the trees and the terrain tiles: the terrain is cut into tiles at upload so
+//   that the engine can skip those outside the view, because llvmpipe pays for every triangle
+//   submitted, visible or not), or read pixels back (readback.hpp). No state leaks between
+//   frames except GL bindings.
 // THREADING
 //   Render thread only (the thread owning the Context).
 #pragma once
 
 #include <epoxy/gl.h>
 
+#include <cstdint>
 #include <glm/glm.hpp>
 #include <span>
 #include <string>
@@ -106,7 +107,10 @@ class ForestRenderer {
   // is touched).
   void begin_target(GLuint fbo, int width, int height, const glm::mat4& view,
                     const glm::mat4& proj, bool transparent = false, int x = 0, int y = 0);
-  // The terrain tiles that intersect the current view frustum.
+  // The listed terrain tiles (indices into terrain.tiles(), ascending; neighbours are merged
+  // into one range of a single multi-draw). Out-of-range indices are ignored.
+  void draw_terrain(const GpuTerrain& terrain, std::span<const std::uint32_t> tiles);
+  // Every tile.
   void draw_terrain(const GpuTerrain& terrain);
   // Tree shadows on the ground under the fixed light from straight above: the batches seen
   // orthographically from above, over `size` metres centred on the origin, into a
@@ -120,8 +124,6 @@ class ForestRenderer {
   size_t triangles_drawn() const { return triangles_; }
   // Of those, terrain triangles (the tiles drawn).
   size_t terrain_triangles_drawn() const { return terrain_triangles_; }
-  // Terrain tiles outside the frustum are skipped (default); off draws them all (tests).
-  void set_terrain_culling(bool on) { terrain_culling_ = on; }
   const TreeShading& shading() const { return shading_; }
 
  private:
@@ -131,10 +133,10 @@ class ForestRenderer {
   glm::mat4 view_proj_{1.0f};
   glm::vec3 eye_{0.0f};  // camera position of the current target (for distance-based LODs)
   size_t triangles_ = 0, terrain_triangles_ = 0;
-  bool terrain_culling_ = true;
   std::vector<GLsizei>
       tile_count_;  // draw_terrain's multi-draw ranges (kept: no per-frame allocation)
   std::vector<const void*> tile_first_;
+  std::vector<std::uint32_t> all_tiles_;
   TreeShading shading_;
   std::vector<InstanceGPU> staging_;
 };

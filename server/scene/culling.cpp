@@ -54,6 +54,17 @@ bool outside(const Frustum& f, const Cylinder& c) {
                      [&](const Plane& p) { return max_distance(p, c) < 0.0f; });
 }
 
+float max_distance(const Plane& p, const Aabb& b) {
+  const glm::vec3 h = b.half();
+  return p.distance(b.centre()) + std::abs(p.normal.x) * h.x + std::abs(p.normal.y) * h.y +
+         std::abs(p.normal.z) * h.z;
+}
+
+bool outside(const Frustum& f, const Aabb& b) {
+  return std::any_of(f.planes.begin(), f.planes.end(),
+                     [&](const Plane& p) { return max_distance(p, b) < 0.0f; });
+}
+
 std::vector<std::uint32_t> cull_brute_force(const Frustum& f,
                                             const std::vector<Cylinder>& cylinders) {
   std::vector<std::uint32_t> out;

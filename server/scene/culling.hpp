@@ -1,8 +1,8 @@
 // View-frustum culling: six planes from a Camera, clusters tested first (sphere), then
-// their members (upright cylinders). Conservative: a tree is dropped only when its whole
-// bounding cylinder lies behind one plane, so no visible tree is ever dropped; a cluster
-// entirely inside every plane accepts its members untested. The result equals the
-// brute-force per-cylinder test (cull_brute_force) exactly. THREADS: Culler is immutable
+// their members (upright cylinders); boxes (terrain tiles) by the same planes. Conservative: a tree
+// is dropped only when its whole bounding cylinder lies behind one plane, so no visible tree is
+// ever dropped; a cluster entirely inside every plane accepts its members untested. The result
+// equals the brute-force per-cylinder test (cull_brute_force) exactly. THREADS: Culler is immutable
 // after construction; visible() may be called from any number of threads.
 #pragma once
 
@@ -30,6 +30,9 @@ struct Frustum {
 // Signed distance of the cylinder's farthest-inside point: < 0 means fully outside the plane.
 float max_distance(const Plane& p, const Cylinder& c);
 bool outside(const Frustum& f, const Cylinder& c);
+// The same for an axis-aligned box (the corner farthest inside the plane): terrain tiles.
+float max_distance(const Plane& p, const Aabb& b);
+bool outside(const Frustum& f, const Aabb& b);
 
 std::vector<std::uint32_t> cull_brute_force(const Frustum& f,
                                             const std::vector<Cylinder>& cylinders);

@@ -405,8 +405,9 @@ TEST_F(RenderGL, GroundShadowsFallUnderTheTrees) {
 // Cluster impostors (cluster_factor): seen from far away, the k-means clusters of the tiny
 // forest become one object each, baked into one impostor that looks like their trees; close
 // by, the trees are single objects again.
-// The terrain is drawn by tiles, and tiles outside the frustum are skipped: the image is the
-// same as drawing every tile, with fewer triangles, and every triangle is in exactly one tile.
+// The terrain is drawn by tiles; the engine picks those not outside the frustum (scene's
+// planes) and the renderer draws what it is given: the image is the same as drawing every tile,
+// with fewer triangles, and every triangle is in exactly one tile.
 TEST_F(RenderGL, TerrainTilesOutsideTheViewAreSkipped) {
   engine::GpuForest gpu(*forest_);
   const gl::GpuTerrain* ground = gpu.terrain();
@@ -424,10 +425,17 @@ TEST_F(RenderGL, TerrainTilesOutsideTheViewAreSkipped) {
   std::string err;
   ASSERT_TRUE(renderer.init(err)) << err;
   gl::Framebuffer fb(128, 96);
+  const float aspect = 128.0f / 96.0f;
+  std::vector<uint32_t> picked;
   const auto draw = [&](const scene::Camera& cam, bool cull, size_t& triangles) {
-    renderer.set_terrain_culling(cull);
-    renderer.begin(fb, cam.view(), cam.projection(128.0f / 96.0f, 0.1f, 500.0f));
-    renderer.draw_terrain(terrain);
+    renderer.begin(fb, cam.view(), cam.projection(aspect, engine::kNearPlane, engine::kFarPlane));
+    if (cull) {
+      gpu.visible_tiles(
+          scene::Frustum::from_camera(cam, aspect, engine::kNearPlane, engine::kFarPlane), picked);
+      renderer.draw_terrain(terrain, picked);
+    } else {
+      renderer.draw_terrain(terrain);
+    }
     triangles = renderer.terrain_triangles_drawn();
     image::Image img;
     gl::Readback::read_now(fb, img);
@@ -454,6 +462,13 @@ TEST_F(RenderGL, TerrainTilesOutsideTheViewAreSkipped) {
   std::printf("terrain: %zu of %zu triangles drawn from a corner\n", culled, all);
   EXPECT_LT(culled, all / 4) << "from the corner most tiles are outside the view";
   EXPECT_GT(culled, 0u);
+  // The renderer draws exactly what it is given: no tile, nothing; indices out of range are
+  // ignored.
+  renderer.begin(fb, corner.view(), corner.projection(aspect, 0.1f, 500.0f));
+  renderer.draw_terrain(terrain, std::vector<uint32_t>{});
+  EXPECT_EQ(renderer.terrain_triangles_drawn(), 0u);
+  renderer.draw_terrain(terrain, std::vector<uint32_t>{0u, uint32_t(tiles.size()), 99999u});
+  EXPECT_EQ(renderer.terrain_triangles_drawn(), size_t(tiles[0].count) / 3);
 }
 
 // On llvmpipe (no timer queries) a view times its first kTimedWarmup frames and then one in

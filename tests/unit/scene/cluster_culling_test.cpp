@@ -178,4 +178,27 @@ TEST(Culling, FrustumPlanesMatchTheCameraBasis) {
   for (const cs::Plane& p : f.planes) EXPECT_NEAR(glm::length(p.normal), 1.0f, 1e-5f);
 }
 
+TEST(Culling, BoxAgainstPlaneAndFrustum) {
+  // Plane x >= 2 (normal +X, d = -2); box [0,4] x [0,1] x [0,1]: centre x = 2, half 2, so its
+  // farthest-inside corner is 2 in front; moved to [-5,-1] it is 3 behind.
+  const cs::Plane px{{1, 0, 0}, -2.0f};
+  EXPECT_FLOAT_EQ(cs::max_distance(px, cs::Aabb{{0, 0, 0}, {4, 1, 1}}), 2.0f);
+  EXPECT_FLOAT_EQ(cs::max_distance(px, cs::Aabb{{-5, 0, 0}, {-1, 1, 1}}), -3.0f);
+  // A tilted plane: normal (0.6, 0.8, 0), d = 0; box [-1,1]^3: 0 + 0.6 + 0.8 = 1.4.
+  EXPECT_NEAR(cs::max_distance(cs::Plane{{0.6f, 0.8f, 0}, 0.0f}, cs::Aabb{{-1, -1, -1}, {1, 1, 1}}),
+              1.4f, 1e-6f);
+  cs::Camera c;
+  c.pos = {1, 2, 3};
+  c.yaw = 90.0f;  // looks toward -X
+  c.fov = 60.0f;
+  const cs::Frustum f = cs::Frustum::from_camera(c, 1.0f, 0.5f, 100.0f);
+  EXPECT_FALSE(cs::outside(f, cs::Aabb{{-21, 1, 2}, {-19, 3, 4}}));   // ahead
+  EXPECT_TRUE(cs::outside(f, cs::Aabb{{29, 1, 2}, {31, 3, 4}}));      // behind
+  EXPECT_TRUE(cs::outside(f, cs::Aabb{{-21, 1, 39}, {-19, 3, 41}}));  // off to the side
+  // A box around the eye crosses the near plane: kept. One plane per cylinder test agrees.
+  EXPECT_FALSE(cs::outside(f, cs::Aabb{{0, 1, 2}, {2, 3, 4}}));
+  const cs::Cylinder cyl{{-20, 2, 3}, 1, 2};
+  EXPECT_EQ(cs::outside(f, cs::aabb_of(cyl)), cs::outside(f, cyl));
+}
+
 }  // namespace
