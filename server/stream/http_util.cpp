@@ -167,11 +167,12 @@ void ServerMetrics::frame_sent(std::size_t bytes, double frame_s, double render_
   latency_.observe(latency_s);
 }
 
-void ServerMetrics::render_parts(double plan_s, double bake_s, double draw_s, double readback_s) {
+void ServerMetrics::render_parts(const RenderParts& parts) {
   std::lock_guard lock(mu_);
-  for (auto [h, v] :
-       {std::pair{&plan_, plan_s}, {&bake_, bake_s}, {&draw_, draw_s}, {&readback_, readback_s}})
-    if (v >= 0.0) h->observe(v);
+  plan_.observe(parts.plan_s);
+  if (parts.bake_s) bake_.observe(*parts.bake_s);
+  if (parts.draw_s) draw_.observe(*parts.draw_s);
+  readback_.observe(parts.readback_s);
 }
 
 void ServerMetrics::frame_dropped() {

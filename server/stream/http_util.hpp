@@ -19,6 +19,7 @@
 #include <array>
 #include <cstdint>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -72,10 +73,15 @@ class ServerMetrics {
   ServerMetrics();
   void frame_sent(std::size_t bytes, double frame_s, double render_s, double encode_s, double latency_s);
   void frame_dropped();
-  // Render thread, every frame rendered (sent or not): the parts of render + readback. A
-  // negative part is not known for this frame (bake and draw are exact only in the engine's
-  // timed frames, see engine::FrameStats::timed) and is not observed.
-  void render_parts(double plan_s, double bake_s, double draw_s, double readback_s);
+  // The parts of one frame's render + readback, in seconds. Bake and draw are exact only in
+  // the engine's timed frames (engine::FrameStats::timed): elsewhere they are left empty.
+  struct RenderParts {
+    double plan_s = 0.0;
+    std::optional<double> bake_s, draw_s;
+    double readback_s = 0.0;
+  };
+  // Render thread, every frame rendered (sent or not). Empty parts are not observed.
+  void render_parts(const RenderParts& parts);
   void session_opened();
   void session_rejected(std::string_view reason);  // full, unauthorized, ...
   void session_timed_out();                        // idle timeout (1008 idle_timeout)

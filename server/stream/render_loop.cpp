@@ -184,8 +184,14 @@ void RenderLoop::render_main() {
     gl::Readback::read_now(fit->second, job.image);
     const std::int64_t t1 = now_us();
     job.render_ms = ms_between(t0, t1);
-    metrics_.render_parts(st.plan_ms / 1000.0, st.timed ? st.bake_ms / 1000.0 : -1.0,
-                          st.timed ? st.draw_ms / 1000.0 : -1.0, ms_between(tr, t1) / 1000.0);
+    ServerMetrics::RenderParts parts;
+    parts.plan_s = st.plan_ms / 1000.0;
+    if (st.timed) {
+      parts.bake_s = st.bake_ms / 1000.0;
+      parts.draw_s = st.draw_ms / 1000.0;
+    }
+    parts.readback_s = ms_between(tr, t1) / 1000.0;
+    metrics_.render_parts(parts);
     vit->second.last_frame_ms = float(job.render_ms);
     const impostor::MetricsReport m = vit->second.view.metrics();
     {

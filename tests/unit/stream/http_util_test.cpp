@@ -87,6 +87,11 @@ TEST(Histogram, CumulativeBucketsSumAndCount) {
   EXPECT_NE(out.find("x_seconds_sum 5.105"), std::string::npos) << out;
 }
 
+// True when the Prometheus text holds `line` (a sample line or its start).
+bool has(const std::string& text, const char* line) {
+  return text.find(line) != std::string::npos;
+}
+
 TEST(ServerMetrics, PrometheusTextCountsFrames) {
   ServerMetrics m;
   m.frame_sent(1000, 0.02, 0.015, 0.003, 0.025);
@@ -96,17 +101,30 @@ TEST(ServerMetrics, PrometheusTextCountsFrames) {
   m.session_rejected("server_full");
   m.cache(4096, 12, 8192, 65536);
   const std::string t = m.prometheus(2, 8);
-  EXPECT_NE(t.find("canopy_sessions 2\n"), std::string::npos);
-  EXPECT_NE(t.find("canopy_sessions_capacity 8\n"), std::string::npos);
-  EXPECT_NE(t.find("canopy_frames_sent_total 2\n"), std::string::npos);
-  EXPECT_NE(t.find("canopy_frames_dropped_total 1\n"), std::string::npos);
-  EXPECT_NE(t.find("canopy_bytes_sent_total 1500\n"), std::string::npos);
-  EXPECT_NE(t.find("canopy_sessions_rejected_full_total 1\n"), std::string::npos);
-  EXPECT_NE(t.find("canopy_impostor_cache_bytes 4096\n"), std::string::npos);
-  EXPECT_NE(t.find("canopy_impostor_cache_entries 12\n"), std::string::npos);
-  EXPECT_NE(t.find("canopy_impostor_texture_bytes 8192\n"), std::string::npos);
-  EXPECT_NE(t.find("canopy_impostor_budget_bytes 65536\n"), std::string::npos);
-  EXPECT_NE(t.find("canopy_encode_seconds_count 2\n"), std::string::npos);
+  for (const char* line :
+       {"canopy_sessions 2\n", "canopy_sessions_capacity 8\n", "canopy_frames_sent_total 2\n",
+        "canopy_frames_dropped_total 1\n", "canopy_bytes_sent_total 1500\n",
+        "canopy_sessions_rejected_full_total 1\n", "canopy_impostor_cache_bytes 4096\n",
+        "canopy_impostor_cache_entries 12\n", "canopy_impostor_texture_bytes 8192\n",
+        "canopy_impostor_budget_bytes 65536\n", "canopy_encode_seconds_count 2\n"})
+    EXPECT_TRUE(has(t, line)) << line;
+}
+
+TEST(ServerMetrics, RenderPartsObserveOnlyWhatIsKnown) {
+  // Two frames: one timed (every part known), one not (no bake or draw time).
+  ServerMetrics m;
+  ServerMetrics::RenderParts timed{0.001, 0.004, 0.030, 0.0005};
+  ServerMetrics::RenderParts untimed;
+  untimed.plan_s = 0.002;
+  untimed.readback_s = 0.0005;
+  m.render_parts(timed);
+  m.render_parts(untimed);
+  const std::string t = m.prometheus(1, 8);
+  for (const char* line :
+       {"canopy_render_plan_seconds_count 2\n", "canopy_render_readback_seconds_count 2\n",
+        "canopy_render_bake_seconds_count 1\n", "canopy_render_draw_seconds_count 1\n",
+        "canopy_render_draw_seconds_sum 0.03", "canopy_render_plan_seconds_sum 0.003"})
+    EXPECT_TRUE(has(t, line)) << line;
 }
 
 }  // namespace
