@@ -31,23 +31,95 @@ double mean(const std::vector<double>& v) {
 }
 }  // namespace
 
+namespace {
+
+constexpr const char* kUsage =
+    "usage: stream_measure PORT [--width W] [--height H] [--fps F] [--seconds S]\n"
+    "                           [--mode impostor|true] [--quality Q]\n"
+    "One scripted viewer against a canopy-server already listening on 127.0.0.1:PORT: a camera\n"
+    "orbiting slowly around the spawn point (60 messages/s), every frame acked. After a 2 s\n"
+    "warm-up it measures S seconds (default 10) and prints one JSON object: frames/s received,\n"
+    "render + readback and encode per frame (from the frame headers), server-side latency\n"
+    "(camera received -> frame sent) and the server's render breakdown from /metrics.\n"
+    "Defaults: 800x600, 30 FPS target, impostor mode, JPEG quality 80.\n"
+    "Exit codes: 0 ok, 1 no server or the session failed, 2 bad usage.\n";
+
+// Strict number parsing: the whole text, finite, inside [lo, hi].
+bool parse_number(const std::string& text, double lo, double hi, double& out) {
+  char* end = nullptr;
+  const double v = std::strtod(text.c_str(), &end);
+  if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(v) || v < lo || v > hi)
+    return false;
+  out = v;
+  return true;
+}
+
+std::string num_text(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%g", v);
+  return b;
+}
+
+int usage_error(const std::string& what) {
+  std::fprintf(stderr, "stream_measure: %s\n%s", what.c_str(), kUsage);
+  return 2;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
-  if (argc < 2) return std::fprintf(stderr, "usage: stream_measure PORT [--width W --height H --fps F --seconds S --mode M --quality Q]\n"), 2;
-  const int port = std::atoi(argv[1]);
+  if (argc >= 2 && (std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "-h") == 0))
+    return std::printf("%s", kUsage), 0;
+  if (argc < 2) return usage_error("missing PORT");
+  double port_d = 0;
+  if (!parse_number(argv[1], 1, 65535, port_d) || port_d != std::floor(port_d))
+    return usage_error(std::string("PORT must be an integer in 1..65535, got '") + argv[1] + "'");
+  const int port = int(port_d);
   int w = 800, h = 600, quality = 80;
   double fps = 30, seconds = 10;
   std::string mode = "impostor";
-  for (int i = 2; i + 1 < argc; i += 2) {
-    const std::string k = argv[i], v = argv[i + 1];
-    if (k == "--width") w = std::atoi(v.c_str());
-    else if (k == "--height") h = std::atoi(v.c_str());
-    else if (k == "--fps") fps = std::atof(v.c_str());
-    else if (k == "--seconds") seconds = std::atof(v.c_str());
-    else if (k == "--mode") mode = v;
-    else if (k == "--quality") quality = std::atoi(v.c_str());
+  for (int i = 2; i < argc; i += 2) {
+    const std::string k = argv[i];
+    if (k == "--help" || k == "-h") return std::printf("%s", kUsage), 0;
+    if (i + 1 >= argc) return usage_error(k + " needs a value");
+    const std::string v = argv[i + 1];
+    double x = 0;
+    const auto num = [&](double lo, double hi) {
+      if (parse_number(v, lo, hi, x)) return true;
+      usage_error(k + " must be a number in [" + num_text(lo) + ", " + num_text(hi) + "], got '" +
+                  v + "'");
+      return false;
+    };
+    if (k == "--width") {
+      if (!num(16, 4096)) return 2;
+      w = int(x);
+    } else if (k == "--height") {
+      if (!num(16, 4096)) return 2;
+      h = int(x);
+    } else if (k == "--fps") {
+      if (!num(1, 240)) return 2;
+      fps = x;
+    } else if (k == "--seconds") {
+      if (!num(0.1, 86400)) return 2;
+      seconds = x;
+    } else if (k == "--quality") {
+      if (!num(1, 100)) return 2;
+      quality = int(x);
+    } else if (k == "--mode") {
+      if (v != "impostor" && v != "true")
+        return usage_error("--mode is impostor or true, got '" + v + "'");
+      mode = v;
+    } else {
+      return usage_error("unknown option '" + k + "'");
+    }
   }
   canopy::itest::WsClient ws;
-  if (ws.connect(port) != 101) return std::fprintf(stderr, "stream_measure: upgrade failed\n"), 1;
+  if (ws.connect(port) != 101)
+    return std::fprintf(
+               stderr,
+               "stream_measure: no canopy-server answered the WebSocket upgrade on port %d\n",
+               port),
+           1;
   ws.send_text(proto::serialize(proto::ClientMessage{proto::Hello{1, w, h, "", "stream_measure"}}));
   proto::Welcome welcome;
   for (;;) {
