@@ -343,7 +343,10 @@ FrameStats Engine::render(View& view, const FrameRequest& req, const gl::Framebu
   ++view.frames_;
   view.timer_->set_sampling(s.timed);
   const float aspect = float(fb.width()) / float(std::max(1, fb.height()));
-  forest_.visible(req.camera, aspect, visible_);
+  // One frustum for the frame: trees here, terrain tiles below.
+  const scene::Frustum frustum =
+      scene::Frustum::from_camera(req.camera, aspect, kNearPlane, kFarPlane);
+  forest_.visible(frustum, visible_);
   s.visible = uint32_t(visible_.size());
   const glm::mat4 view_m = req.camera.view();
   const glm::mat4 proj = req.camera.projection(aspect, kNearPlane, kFarPlane);
@@ -374,8 +377,7 @@ FrameStats Engine::render(View& view, const FrameRequest& req, const gl::Framebu
   const double td = now_ms();
   renderer_.begin(fb, view_m, proj);
   if (const gl::GpuTerrain* terrain = gpu_->terrain()) {
-    gpu_->visible_tiles(scene::Frustum::from_camera(req.camera, aspect, kNearPlane, kFarPlane),
-                        tiles_);
+    gpu_->visible_tiles(frustum, tiles_);
     renderer_.draw_terrain(*terrain, tiles_);
   }
   if (req.mode == Mode::True) {

@@ -87,8 +87,7 @@ size_t Forest::triangles_per_model_mean() const {
   return sum / models_.size();
 }
 
-void Forest::visible(const scene::Camera& cam, float aspect, std::vector<uint32_t>& out) const {
-  const auto frustum = scene::Frustum::from_camera(cam, aspect, kNearPlane, kFarPlane);
+void Forest::visible(const scene::Frustum& frustum, std::vector<uint32_t>& out) const {
   culler_->visible(frustum, out);
 }
 

@@ -9,7 +9,7 @@
 //   std::string err;
 //   auto forest = Forest::load("server/scenes/default.json", err);   // or Forest::from_spec
 //   if (!forest) { fprintf(stderr, "%s\n", err.c_str()); return 1; }
-//   forest->visible(camera, aspect, visible_ids);
+//   forest->visible(scene::Frustum::from_camera(camera, aspect, kNearPlane, kFarPlane), ids);
 // DOES NOT
 //   Touch GL, decide impostors, or change after construction (it is immutable).
 // THREADING
@@ -59,7 +59,7 @@ class Forest {
   const std::vector<scene::Cylinder>& cylinders() const { return layout_.placement.cylinders; }
   size_t triangles_per_model_mean() const;
   // Visible instance indices (ascending), conservative culling through the clusters.
-  void visible(const scene::Camera& cam, float aspect, std::vector<uint32_t>& out) const;
+  void visible(const scene::Frustum& frustum, std::vector<uint32_t>& out) const;
   // Per-instance albedo tint in [0.85, 1.15], a fixed hash of the instance index.
   static float tint_of(uint32_t instance);
 

@@ -233,14 +233,6 @@ void ForestRenderer::begin_target(GLuint fbo, int width, int height, const glm::
   terrain_triangles_ = 0;
 }
 
-void ForestRenderer::draw_terrain(const GpuTerrain& terrain) {
-  if (all_tiles_.size() != terrain.tiles().size()) {
-    all_tiles_.resize(terrain.tiles().size());
-    for (std::uint32_t i = 0; i < all_tiles_.size(); ++i) all_tiles_[i] = i;
-  }
-  draw_terrain(terrain, all_tiles_);
-}
-
 void ForestRenderer::draw_terrain(const GpuTerrain& terrain, std::span<const std::uint32_t> tiles) {
   if (!terrain.vao()) return;
   glUseProgram(terrain_prog_);

@@ -110,8 +110,6 @@ class ForestRenderer {
   // The listed terrain tiles (indices into terrain.tiles(), ascending; neighbours are merged
   // into one range of a single multi-draw). Out-of-range indices are ignored.
   void draw_terrain(const GpuTerrain& terrain, std::span<const std::uint32_t> tiles);
-  // Every tile.
-  void draw_terrain(const GpuTerrain& terrain);
   // Tree shadows on the ground under the fixed light from straight above: the batches seen
   // orthographically from above, over `size` metres centred on the origin, into a
   // texels x texels coverage texture (mipmapped: the ground reads one level picked by distance,
@@ -136,7 +134,6 @@ class ForestRenderer {
   std::vector<GLsizei>
       tile_count_;  // draw_terrain's multi-draw ranges (kept: no per-frame allocation)
   std::vector<const void*> tile_first_;
-  std::vector<std::uint32_t> all_tiles_;
   TreeShading shading_;
   std::vector<InstanceGPU> staging_;
 };

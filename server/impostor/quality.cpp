@@ -45,10 +45,6 @@ float gamma_persp(float d_o, float d_r, float c, float k) {
   return clamp01(1.0f - e / k);
 }
 
-float gamma_lod(float lod_quality_value) {
-  return clamp01(lod_quality_value);
-}
-
 float lod_quality(int lod, float step) {
   if (lod <= 0) return 1.0f;
   return clamp01(std::pow(clamp01(step), static_cast<float>(lod)));

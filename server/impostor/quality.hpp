@@ -32,11 +32,9 @@ float perspective_error(float d_o, float d_r, float c);
 // Eq 5.12: 1 - e/k if e < k, else 0.
 float gamma_persp(float d_o, float d_r, float c, float k);
 
-// Eq 5.14 (with 5.13): the quality value of the LOD the impostor was rendered from.
-float gamma_lod(float lod_quality);
-
-// Eq 5.14 by what the LOD loses on screen: e = (1 - lod_quality) * ri* pixels for a tree that
-// needs ri* texels; 1 - e/k if e < k, else 0. k <= 0 gives the plain form above.
+// Eq 5.14 (with 5.13) by what the LOD loses on screen: e = (1 - lod_quality) * ri* pixels for
+// a tree that needs ri* texels; 1 - e/k if e < k, else 0. k <= 0 gives the thesis's plain form:
+// the quality value of the LOD the impostor was rendered from, clamped to [0,1].
 inline float gamma_lod(float lod_quality, float ri_star, float k_px);
 
 // Quality value of LOD `lod` when the model gives none: step^lod (LOD 0 = 1).

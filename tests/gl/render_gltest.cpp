@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numeric>
 #include <set>
 #include <string>
 #include <tuple>
@@ -19,6 +20,13 @@
 
 namespace canopy {
 namespace {
+
+// Indices of all of the terrain's tiles (the renderer draws the tiles it is given).
+std::vector<uint32_t> every_tile(const gl::GpuTerrain& terrain) {
+  std::vector<uint32_t> all(terrain.tiles().size());
+  std::iota(all.begin(), all.end(), 0u);
+  return all;
+}
 
 constexpr const char* kTinyForest = R"({
   "seed": 11,
@@ -374,7 +382,7 @@ TEST_F(RenderGL, GroundShadowsFallUnderTheTrees) {
   gl::Framebuffer fb(128, 96);
   auto draw_ground = [&](const gl::GpuTerrain& ground) {
     renderer.begin(fb, cam.view(), cam.projection(128.0f / 96.0f, 0.1f, 500.0f));
-    renderer.draw_terrain(ground);
+    renderer.draw_terrain(ground, every_tile(ground));
     image::Image img;
     gl::Readback::read_now(fb, img);
     return img;
@@ -434,7 +442,7 @@ TEST_F(RenderGL, TerrainTilesOutsideTheViewAreSkipped) {
           scene::Frustum::from_camera(cam, aspect, engine::kNearPlane, engine::kFarPlane), picked);
       renderer.draw_terrain(terrain, picked);
     } else {
-      renderer.draw_terrain(terrain);
+      renderer.draw_terrain(terrain, every_tile(terrain));
     }
     triangles = renderer.terrain_triangles_drawn();
     image::Image img;

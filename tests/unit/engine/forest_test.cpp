@@ -69,12 +69,12 @@ TEST(Forest, VisibleIsConservativeAndTintIsBounded) {
   up.pos = {0, 500, 0};
   up.pitch = 89;  // looking straight up from high above: nothing to see
   std::vector<uint32_t> vis;
-  f->visible(up, 4.0f / 3.0f, vis);
+  f->visible(scene::Frustum::from_camera(up, 4.0f / 3.0f, kNearPlane, kFarPlane), vis);
   EXPECT_TRUE(vis.empty());
   scene::Camera down = up;
   down.pitch = -89;
   down.fov = 120;
-  f->visible(down, 4.0f / 3.0f, vis);
+  f->visible(scene::Frustum::from_camera(down, 4.0f / 3.0f, kNearPlane, kFarPlane), vis);
   EXPECT_EQ(vis.size(), 50u) << "looking down on the whole forest from 500 m";
   for (uint32_t i = 0; i < 1000; ++i) {
     EXPECT_GE(Forest::tint_of(i), 0.85f);

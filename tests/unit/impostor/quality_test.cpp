@@ -45,8 +45,8 @@ TEST(ImpostorQuality, PerspectiveEq512) {
 }
 
 TEST(ImpostorQuality, LodEq514) {
-  EXPECT_FLOAT_EQ(gamma_lod(0.6f), 0.6f);
-  EXPECT_FLOAT_EQ(gamma_lod(1.5f), 1.0f);
+  EXPECT_FLOAT_EQ(gamma_lod(0.6f, 100.0f, 0.0f), 0.6f);  // k off: the plain value
+  EXPECT_FLOAT_EQ(gamma_lod(1.5f, 100.0f, 0.0f), 1.0f);
   EXPECT_FLOAT_EQ(lod_quality(0, 0.7f), 1.0f);
   EXPECT_NEAR(lod_quality(2, 0.7f), 0.49f, 1e-6f);  // 0.7^2
 }
