@@ -39,8 +39,8 @@ constexpr Rgba kGrid{225, 225, 225, 255};
 constexpr Rgba kFps{31, 119, 180, 255};
 constexpr Rgba kLatency{255, 127, 14, 255};
 
-// 3x5 glyphs, rows top to bottom, bit 2 = left column: digits, '.', '-', then the capitals
-// the axis titles use (kLetters, in order).
+// 3x5 glyphs, rows top to bottom, bit 2 = left column, one per character of kGlyphChars:
+// digits, '.', '-', then the capitals the axis titles use.
 constexpr std::array<std::array<std::uint8_t, 5>, 23> kGlyphs{{
     {7, 5, 5, 5, 7}, {2, 6, 2, 2, 7}, {7, 1, 7, 4, 7}, {7, 1, 7, 1, 7}, {5, 5, 7, 1, 1},
     {7, 4, 7, 1, 7}, {7, 4, 7, 5, 7}, {7, 1, 1, 1, 1}, {7, 5, 7, 5, 7}, {7, 5, 7, 1, 7},
@@ -49,7 +49,8 @@ constexpr std::array<std::array<std::uint8_t, 5>, 23> kGlyphs{{
     {5, 7, 5, 5, 5}, {6, 5, 5, 5, 5}, {7, 5, 7, 4, 4}, {7, 4, 7, 1, 7}, {7, 2, 2, 2, 2},
     {5, 5, 5, 5, 7},
 }};
-constexpr std::string_view kLetters = "CEFILMNPSTU";  // glyphs 12.. (anything else: blank)
+constexpr std::string_view kGlyphChars = "0123456789.-CEFILMNPSTU";  // anything else: blank
+static_assert(kGlyphChars.size() == kGlyphs.size());
 
 class Canvas {
  public:
@@ -76,19 +77,14 @@ class Canvas {
       if (e2 <= dx) err += dx, y0 += sy;
     }
   }
-  // Text of digits, '.', '-' and kLetters, scale 2: each glyph 6x10 pixels plus 2 of spacing.
+  // Text of the characters in kGlyphChars, scale 2: each glyph 6x10 pixels plus 2 of spacing.
   void text(int x, int y, const std::string& s, Rgba c) {
     for (char ch : s) {
-      const std::size_t letter = kLetters.find(ch);
-      const int g = ch == '.'                     ? 10
-                    : ch == '-'                   ? 11
-                    : (ch >= '0' && ch <= '9')    ? ch - '0'
-                    : letter != std::string_view::npos ? 12 + static_cast<int>(letter)
-                                                  : -1;
-      if (g >= 0)
+      const std::size_t g = kGlyphChars.find(ch);
+      if (g != std::string_view::npos)
         for (int r = 0; r < 5; ++r)
           for (int col = 0; col < 3; ++col)
-            if (kGlyphs[static_cast<std::size_t>(g)][static_cast<std::size_t>(r)] & (4 >> col))
+            if (kGlyphs[g][static_cast<std::size_t>(r)] & (4 >> col))
               fill(x + 2 * col, y + 2 * r, x + 2 * col + 2, y + 2 * r + 2, c);
       x += 8;
     }
