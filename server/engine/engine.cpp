@@ -156,12 +156,21 @@ bool Engine::init(const impostor::Config& cfg, std::string& error) {
   if (cfg_.cluster_factor > 0) init_clusters();
   GLint max_layers = 256;
   glGetIntegerv(GL_MAX_ARRAY_TEXTURE_LAYERS, &max_layers);
-  // One array of the largest class's squares shared by every class; it grows on demand and
-  // never holds more than the cache's budget.
+  // One array of the largest class's squares shared by every class, never more than the
+  // cache's budget. It is created at that size: growing it later copies the whole array, which
+  // stalled a streamed frame by 120-240 ms on llvmpipe, seconds into a session.
   gl::AtlasConfig atlas_cfg;
   for (int c = 0; c < sizing.class_count(); ++c) atlas_cfg.sizes.push_back(sizing.texels_of(c));
   atlas_cfg.max_layers = max_layers;
   atlas_cfg.max_bytes = size_t(sizing.budget_bytes());
+  if (atlas_cfg.max_bytes > 0) {
+    const int top = sizing.texels_of(sizing.class_count() - 1);
+    int layers = 0;
+    while (layers < max_layers &&
+           gl::ImpostorAtlas::layers_bytes(top, layers + 1) <= atlas_cfg.max_bytes)
+      ++layers;
+    atlas_cfg.initial_layers = layers;
+  }
   if (!atlas_.init(atlas_cfg, error)) return false;
   const char* renderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
   const bool software = renderer && std::string(renderer).find("llvmpipe") != std::string::npos;

@@ -208,7 +208,17 @@ bool ImpostorAtlas::init(const AtlasConfig& config, std::string& error) {
   }
   free_.assign(sizes.size(), {});
   used_.assign(sizes.size(), 0);
-  if (cfg_.initial_layers > 0) resize(cfg_.initial_layers);
+  if (cfg_.initial_layers > 0) {
+    while (glGetError() != GL_NO_ERROR) {
+    }
+    resize(cfg_.initial_layers);
+    if (glGetError() == GL_OUT_OF_MEMORY) {
+      error = "impostor atlas: out of GPU memory for " + std::to_string(cfg_.initial_layers) +
+              " layers (" + std::to_string(bytes() >> 20) + " MiB; lower impostors.cache_mb)";
+      release();
+      return false;
+    }
+  }
   glCreateFramebuffers(1, &fbo_);
   const std::string quad_fragment = std::string(kQuadFragment) + kScreenDoorGlsl + kQuadFragmentMain;
   quad_prog_ = build_program(kQuadVertex, quad_fragment.c_str(), error);

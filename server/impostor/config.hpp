@@ -74,7 +74,8 @@ struct Config {
   float c3 = 0;             // usage weight of n_hist [off]        (default 0.5)
   float k_hist = 0;         // n_hist = k_hist*n_hist + n_last, in (0,1) (default 0.5)
   float default_usage = 0;  // n_hist of a freshly inserted impostor     (default 4)
-  float cache_mb = 0;       // texture memory budget, MiB, for cache and GL atlas alike; a budget
+  float cache_mb = 0;       // texture memory budget, MiB, for cache and GL atlas alike (the
+                            // engine allocates the atlas at this size when it starts); a budget
                             // below two max_texels layers lowers max_texels [off = zero-size
                             // cache] (default 64)
   int min_texels = 0;       // smallest texture size class (square, power of two) (default 32)

@@ -306,7 +306,8 @@ TEST_F(RenderGL, AtlasSlotsAtOffsetsAreIndependent) {
 }
 
 // The engine's atlas is capped by impostors.cache_mb: flying through a forest with a budget far
-// below what the views would like, texture memory never exceeds it.
+// below what the views would like, texture memory never exceeds it. It is allocated at the
+// budget when the engine starts (within one layer), so it never grows (copies) mid-flight.
 TEST_F(RenderGL, EngineTextureMemoryStaysWithinCacheBudget) {
   engine::Engine eng(*forest_);
   std::string err;
@@ -315,6 +316,11 @@ TEST_F(RenderGL, EngineTextureMemoryStaysWithinCacheBudget) {
   ASSERT_TRUE(eng.init(cfg, err)) << err;
   const size_t budget = size_t(eng.cache().budget_bytes());
   ASSERT_GT(budget, 0u);
+  const int top = eng.config().max_texels;
+  const size_t layer =
+      gl::ImpostorAtlas::layers_bytes(top, 2) - gl::ImpostorAtlas::layers_bytes(top, 1);
+  EXPECT_LE(eng.atlas_bytes(), budget);
+  EXPECT_GT(eng.atlas_bytes() + layer, budget) << "allocated up front";
   engine::View view = eng.make_view();
   gl::Framebuffer fb(320, 240);
   size_t peak = 0;
@@ -331,7 +337,7 @@ TEST_F(RenderGL, EngineTextureMemoryStaysWithinCacheBudget) {
     ASSERT_LE(eng.cache().stats().bytes, budget) << "frame " << frame;
   }
   EXPECT_GT(bakes, 10u);
-  EXPECT_GT(peak, budget / 4) << "the budget was actually used";
+  EXPECT_EQ(eng.atlas().grows(), 0u) << "never reallocated while rendering";
   EXPECT_LT(eng.config().max_texels, 512) << "largest size class lowered to fit the budget";
   std::printf("budget %zu KiB, atlas peak %zu KiB, %u bakes, largest impostor %d px\n", budget >> 10,
               peak >> 10, bakes, eng.config().max_texels);
