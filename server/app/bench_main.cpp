@@ -23,7 +23,8 @@ namespace {
 using namespace canopy;
 using Clock = std::chrono::steady_clock;
 
-constexpr const char* kUsage = R"(usage: canopy-bench --scene FILE --mode true|impostor --report FILE.json [options]
+constexpr const char* kUsage =
+    R"(usage: canopy-bench --scene FILE --mode true|impostor --report FILE.json [options]
 
 Drives a camera path over the scene offscreen (headless EGL) and writes a JSON report.
   --scene FILE            scene file (server/scenes/*.json)
@@ -38,13 +39,15 @@ Drives a camera path over the scene offscreen (headless EGL) and writes a JSON r
   --planner NAME          gremm (default), threshold (Schaufler 1995), roundrobin
   --reference-every N     every Nth frame also drawn as true geometry and compared (PSNR)
   --frames DIR            save frames (and reference/diff images) as PNG into DIR
+  --frame-log FILE.csv    one CSV row per frame: time, plan/bake/draw parts, bakes, trees
+                          (for finding slow frames; the parts are exact only where timed=1)
   --gl auto|device|surfaceless   EGL platform (default auto)
   --quiet                 no progress line
   --help                  this text
 Exit codes: 0 ok, 1 runtime failure, 2 bad usage, 3 file error.)";
 
 struct Options {
-  std::string scene, report, path = "flythrough", frames_dir, planner = "gremm";
+  std::string scene, report, path = "flythrough", frames_dir, frame_log, planner = "gremm";
   engine::Mode mode = engine::Mode::Impostor;
   double target_fps = 20, duration = 60, fixed_dt = 0;
   long long width = 800, height = 600, reference_every = 0, seed = -1;
@@ -54,7 +57,7 @@ struct Options {
 
 int parse(int argc, char** argv, Options& o) {
   app::Args a({"scene", "mode", "report", "target-fps", "duration", "fixed-dt", "width", "height",
-               "path", "seed", "planner", "reference-every", "frames", "gl"},
+               "path", "seed", "planner", "reference-every", "frames", "frame-log", "gl"},
               {"help", "quiet"});
   if (!a.parse(argc, argv)) return std::fprintf(stderr, "canopy-bench: %s\n", a.error().c_str()), 2;
   if (a.has("help")) return std::puts(kUsage), -1;
@@ -68,6 +71,7 @@ int parse(int argc, char** argv, Options& o) {
     return std::fprintf(stderr, "canopy-bench: --mode must be true or impostor, not '%s'\n", mode.c_str()), 2;
   o.path = a.str("path", o.path);
   o.frames_dir = a.str("frames", "");
+  o.frame_log = a.str("frame-log", "");
   o.planner = a.str("planner", o.planner);
   if (o.planner != "gremm" && o.planner != "threshold" && o.planner != "roundrobin")
     return std::fprintf(stderr, "canopy-bench: --planner must be gremm, threshold or roundrobin\n"), 2;
@@ -138,6 +142,16 @@ int run(const Options& o) {
     std::error_code ec;
     std::filesystem::create_directories(o.frames_dir, ec);
     if (ec) return std::fprintf(stderr, "canopy-bench: --frames: %s\n", ec.message().c_str()), 3;
+  }
+  std::ofstream frame_log;
+  if (!o.frame_log.empty()) {
+    frame_log.open(o.frame_log);
+    if (!frame_log)
+      return std::fprintf(stderr, "canopy-bench: --frame-log: cannot write %s\n",
+                          o.frame_log.c_str()),
+             3;
+    frame_log << "frame,t_s,frame_ms,timed,plan_ms,bake_ms,bakes,true_ms,quads_ms,draw_ms,"
+                 "critical,true_trees,impostors,scene_quality,triangles\n";
   }
 
   gl::ContextOptions copts;
@@ -212,6 +226,15 @@ int run(const Options& o) {
     ++frames;
     last_frame_ms = ms_since(frame_start) - excluded_this;  // render + readback of this frame
     frame_ms.push_back(last_frame_ms);
+    if (frame_log.is_open()) {
+      char row[256];
+      std::snprintf(row, sizeof row,
+                    "%lld,%.4f,%.3f,%d,%.3f,%.3f,%u,%.3f,%.3f,%.3f,%u,%u,%u,%.4f,%zu\n", frames - 1,
+                    t_s, last_frame_ms, s.timed ? 1 : 0, s.plan_ms, s.bake_ms, s.bakes, s.true_ms,
+                    s.quads_ms, s.draw_ms, s.critical, s.true_draws, s.impostors,
+                    double(s.scene_quality), s.triangles);
+      frame_log << row;
+    }
     if (tty && frames % 5 == 0)
       std::fprintf(stderr, "\r[bench %s] %5.1f/%.0f s  frames %lld  fps %5.1f   ", engine::mode_name(o.mode),
                    t_s, o.duration, frames, 1000.0 / std::max(1e-3, frame_ms.back()));
@@ -288,6 +311,13 @@ int run(const Options& o) {
                       {"true_frame_ms_mean", std::accumulate(ref_ms.begin(), ref_ms.end(), 0.0) / double(ref_ms.size())},
                       {"speedup_vs_true", (std::accumulate(ref_ms.begin(), ref_ms.end(), 0.0) / double(ref_ms.size())) /
                                               std::max(1e-9, std::accumulate(frame_ms.begin(), frame_ms.end(), 0.0) / double(frame_ms.size()))}};
+  }
+  if (frame_log.is_open()) {
+    frame_log.close();
+    if (!frame_log)
+      return std::fprintf(stderr, "canopy-bench: --frame-log: cannot write %s\n",
+                          o.frame_log.c_str()),
+             3;
   }
   if (!write_json_atomic(o.report, j, err)) return std::fprintf(stderr, "canopy-bench: %s\n", err.c_str()), 3;
   std::fprintf(stderr, "canopy-bench: %s %lld frames, %.2f FPS mean, p95 %.1f ms -> %s\n",

@@ -2,6 +2,7 @@
 // of the DESIGN.md contract with plausible values.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <array>
@@ -9,9 +10,9 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <string>
-
-#include <unistd.h>
+#include <vector>
 
 namespace {
 
@@ -44,6 +45,11 @@ TEST(BenchCli, UsageErrorsExitTwoWithOneLine) {
     EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << args << ": " << r.output;
     EXPECT_EQ(r.output.rfind("canopy-bench: ", 0), 0u) << r.output;
   }
+  const Exec unwritable =
+      run("--scene server/scenes/thesis-4k-80.json --report /tmp/x.json --frame-log "
+          "/nonexistent/f.csv");
+  EXPECT_EQ(unwritable.code, 3) << unwritable.output;
+  EXPECT_NE(unwritable.output.find("--frame-log"), std::string::npos) << unwritable.output;
   const Exec missing = run("--scene /nonexistent.json --report /tmp/x.json");
   EXPECT_EQ(missing.code, 3) << missing.output;
   const Exec help = run("--help");
@@ -60,11 +66,32 @@ TEST(BenchCli, ShortImpostorRunWritesTheWholeReport) {
       "species": [{"name": "t", "preset": "thesis-4k", "seed": 2, "count": 12}],
       "impostors": {"cache_mb": 8, "max_texels": 128}})";
   }
-  const fs::path report = dir / "report.json";
-  const Exec r = run("--scene " + (dir / "scene.json").string() + " --mode impostor --fixed-dt 0.1 "
-                    "--duration 2 --width 96 --height 64 --reference-every 5 --quiet --report " +
-                    report.string());
+  const fs::path report = dir / "report.json", log = dir / "frames.csv";
+  const Exec r = run("--scene " + (dir / "scene.json").string() +
+                     " --mode impostor --fixed-dt 0.1 "
+                     "--duration 2 --width 96 --height 64 --reference-every 5 --quiet --report " +
+                     report.string() + " --frame-log " + log.string());
   ASSERT_EQ(r.code, 0) << r.output;
+  {  // one row per frame, numbered, each with the header's 15 columns and a positive time
+    std::ifstream lf(log);
+    std::string line;
+    ASSERT_TRUE(std::getline(lf, line));
+    EXPECT_EQ(line.rfind("frame,t_s,frame_ms,timed,", 0), 0u) << line;
+    int rows = 0, bakes = 0;
+    while (std::getline(lf, line)) {
+      std::vector<std::string> cols;
+      std::stringstream ss(line);
+      for (std::string c; std::getline(ss, c, ',');) cols.push_back(c);
+      ASSERT_EQ(cols.size(), 15u) << line;
+      EXPECT_EQ(std::stoi(cols[0]), rows);
+      EXPECT_NEAR(std::stod(cols[1]), 0.1 * rows, 1e-6) << "--fixed-dt 0.1";
+      EXPECT_GT(std::stod(cols[2]), 0.0);
+      bakes += std::stoi(cols[6]);
+      ++rows;
+    }
+    EXPECT_EQ(rows, 20);
+    EXPECT_GT(bakes, 0);
+  }
   std::ifstream f(report);
   const nlohmann::json j = nlohmann::json::parse(f);
   for (const char* key : {"mode", "scene", "instances", "triangles_per_model", "width", "height",
