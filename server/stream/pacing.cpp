@@ -42,7 +42,7 @@ Decision Pacer::decide(std::int64_t now_us) {
   }
   // A session that never rendered is due at once (time 0): "now" would move with the clock and
   // lose every time against overdue sessions, starving new viewers under overload.
-  const std::int64_t next_allowed = ever_started_ ? last_start_us_ + period_us() : 0;
+  const std::int64_t next_allowed = ever_started_ ? due_us_ : 0;
   const bool still = !camera_seen_ || now_us - last_camera_us_ >= config_.still_us;
   if (dirty_) {
     // A settings change or the spawn view while the camera is still goes straight to refined.
@@ -59,8 +59,15 @@ void Pacer::on_render_start(FrameKind kind, std::int64_t now_us) {
   if (kind == FrameKind::none) return;
   dirty_ = false;
   if (kind == FrameKind::refined) refine_pending_ = false;
+  // Frames keep to a schedule of one per period, so a frame that started late is made up by
+  // starting the next one early, by at most half a period: render times that alternate around
+  // the period (the planner carries unused time over) then average the target rate instead of
+  // losing every overshoot. A frame a whole period or more behind (a stall, or the first after
+  // an idle spell) starts a new schedule rather than a burst of catch-up frames.
+  const std::int64_t period = period_us();
+  const bool on_schedule = ever_started_ && now_us - due_us_ < period;
+  due_us_ = std::max((on_schedule ? due_us_ : now_us) + period, now_us + period / 2);
   ever_started_ = true;
-  last_start_us_ = now_us;
   ++queued_;
 }
 

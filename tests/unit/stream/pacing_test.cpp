@@ -1,9 +1,12 @@
 // Pacer, RateWindow, ErrorBudget and Hub driven by a fake clock (microseconds as arguments).
+#include "stream/pacing.hpp"
+
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <thread>
+#include <vector>
 
-#include "stream/pacing.hpp"
 #include "stream/session.hpp"
 
 namespace {
@@ -71,6 +74,49 @@ TEST(Pacer, MovingCameraPacedAtTargetFps) {
   EXPECT_LE(moving, 26);
   for (std::size_t i = 2; i < s.started.size(); ++i)
     EXPECT_GE(s.started[i].first - s.started[i - 1].first, 40 * kMs);
+}
+
+// Renders a moving camera (messages every 5 ms) for `ms`, each frame taking render_ms(n) of the
+// render thread; returns the start times.
+template <class RenderMs>
+std::vector<std::int64_t> render_moving(Sim& s, std::int64_t ms, RenderMs render_ms) {
+  std::vector<std::int64_t> starts;
+  std::int64_t busy_until = 0;
+  for (std::int64_t t = 1 * kMs; t <= ms * kMs; t += 100) {  // 0.1 ms steps
+    if (t % (5 * kMs) == 0) s.p.on_camera(t);
+    if (t < busy_until || s.step(t) == FrameKind::none) continue;
+    busy_until = t + render_ms(starts.size()) * kMs;
+    starts.push_back(t);
+  }
+  return starts;
+}
+
+TEST(Pacer, LateFramesAreMadeUpSoTheRateAveragesTheTarget) {
+  // The planner carries unused time over, so render times alternate around the 33.3 ms period.
+  // Waiting a full period after each start gave 1000 / ((42 + 33.3) / 2) = 26.6 frames/s.
+  Sim s({.target_fps = 30});
+  s.step(0);
+  const auto starts = render_moving(s, 3000, [](std::size_t n) { return n % 2 ? 24 : 42; });
+  const auto in = [&](std::int64_t from_ms, std::int64_t to_ms) {
+    return std::count_if(starts.begin(), starts.end(),
+                         [&](std::int64_t t) { return t >= from_ms * kMs && t < to_ms * kMs; });
+  };
+  EXPECT_GE(in(1000, 3000), 59);  // 30 per second, the mean render time being 33 ms
+  EXPECT_LE(in(1000, 3000), 61);
+  for (std::int64_t from = 0; from + 1000 <= 3000; from += 50)
+    EXPECT_LE(in(from, from + 1000), 31) << "never above the target over a second, from " << from;
+  for (std::size_t i = 1; i < starts.size(); ++i)
+    EXPECT_GE(starts[i] - starts[i - 1], 33'333 / 2) << "at most half a period early";
+}
+
+TEST(Pacer, AStallStartsANewScheduleInsteadOfABurst) {
+  Sim s({.target_fps = 30});
+  s.step(0);
+  // Frame 3 stalls for 300 ms (nine periods); the frames after it are quick.
+  const auto starts = render_moving(s, 1500, [](std::size_t n) { return n == 3 ? 300 : 5; });
+  ASSERT_GT(starts.size(), 10u);
+  for (std::size_t i = 5; i < starts.size(); ++i)
+    EXPECT_GE(starts[i] - starts[i - 1], 33'333 - 100) << "frame " << i << ": no catch-up burst";
 }
 
 TEST(Pacer, RefinedFrameAboutStillUsAfterTheCameraStops) {
