@@ -49,15 +49,17 @@ def fmt(v, spec="%.1f"):
 def row_pair(scene, target, t, i):
     ref = i.get("reference") or {}
     ratio = i["fps"]["mean"] / t["fps"]["mean"] if t["fps"]["mean"] else float("nan")
-    return ("| %s | %d | %g | %s | %s | %s | %s | %s | %s |" % (
+    return ("| %s | %d | %g | %s | %s | %s | %s | %s | %s | %s |" % (
         os.path.basename(scene).replace(".json", ""), i["instances"], target,
         fmt(t["fps"]["mean"], "%.2f"), fmt(i["fps"]["mean"], "%.2f"), fmt(ratio, "%.1fx"),
         fmt(100 * i["failure_rate"], "%.2f %%"), fmt(ref.get("psnr_db_mean")),
-        fmt(i["mean_scene_quality"], "%.2f")))
+        fmt(ref.get("psnr_box4_db_mean")), fmt(i["mean_scene_quality"], "%.2f")))
 
 
+# "PSNR 4x4": both frames averaged over 4x4 blocks first (no pixel-level foliage aliasing).
 HEADER = ("| scene | instances | target FPS | true FPS | impostored FPS | ratio | failure rate |"
-          " PSNR mean (dB) | scene quality |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+          " PSNR mean (dB) | PSNR 4x4 (dB) | scene quality |\n"
+          "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
 
 
 def machine():
@@ -117,11 +119,12 @@ def trade(args):
         i = run(args, scene, "impostor", target, args.duration)
         ref = i.get("reference") or {}
         rows.append((target, i["fps"]["mean"], 100 * i["failure_rate"], ref.get("psnr_db_mean"),
-                     i["mean_scene_quality"]))
-    table = ["| target FPS | achieved FPS | failure rate (%) | PSNR mean (dB) | scene quality |",
-             "| --- | --- | --- | --- | --- |"]
-    table += ["| %g | %.2f | %.2f | %s | %.2f |" % (r[0], r[1], r[2], fmt(r[3]), r[4]) for r in rows]
-    table.append("| true geometry | %.2f | 0 | (reference) | 1.00 |" % t["fps"]["mean"])
+                     i["mean_scene_quality"], ref.get("psnr_box4_db_mean")))
+    table = ["| target FPS | achieved FPS | failure rate (%) | PSNR mean (dB) | PSNR 4x4 (dB) |"
+             " scene quality |", "| --- | --- | --- | --- | --- | --- |"]
+    table += ["| %g | %.2f | %.2f | %s | %s | %.2f |" % (r[0], r[1], r[2], fmt(r[3]), fmt(r[5]), r[4])
+              for r in rows]
+    table.append("| true geometry | %.2f | 0 | (reference) | (reference) | 1.00 |" % t["fps"]["mean"])
     base = os.path.join(args.out, "trade")
     with open(base + ".dat", "w") as f:
         f.write("# target achieved_fps failure_pct psnr_db\n")
@@ -151,14 +154,14 @@ plot '%s.dat' using 2:3 with linespoints lw 2 pt 7 title 'failure rate', \\
 
 def planners(args):
     scene = args.scene or os.path.join(SCENES, "thesis-23k-160.json")
-    table = ["| planner | achieved FPS | failure rate (%) | pops | PSNR mean (dB) | bakes |",
-             "| --- | --- | --- | --- | --- | --- |"]
+    table = ["| planner | achieved FPS | failure rate (%) | pops | PSNR mean (dB) | PSNR 4x4 (dB) |"
+             " bakes |", "| --- | --- | --- | --- | --- | --- | --- |"]
     for p in ("gremm", "threshold", "roundrobin"):
         i = run(args, scene, "impostor", 20, args.duration, ["--planner", p])
         ref = i.get("reference") or {}
-        table.append("| %s | %.2f | %.2f | %d | %s | %d |" % (
+        table.append("| %s | %.2f | %.2f | %d | %s | %s | %d |" % (
             p, i["fps"]["mean"], 100 * i["failure_rate"], i["pops"], fmt(ref.get("psnr_db_mean")),
-            i["impostor_renders"]))
+            fmt(ref.get("psnr_box4_db_mean")), i["impostor_renders"]))
         print(table[-1], flush=True)
     print("\n".join(table))
 

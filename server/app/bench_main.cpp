@@ -169,7 +169,7 @@ int run(const Options& o) {
   image::Image frame_img, ref_img;
   const bool tty = !o.quiet && isatty(STDERR_FILENO);
 
-  std::vector<double> frame_ms, psnr, ref_ms;
+  std::vector<double> frame_ms, psnr, psnr_box4, ref_ms;
   double excluded_ms = 0, last_frame_ms = 0;  // time spent on references/saving: off the clock
   long long frames = 0, timed_frames = 0;
   size_t true_objects = 0, impostor_objects = 0;
@@ -215,6 +215,9 @@ int run(const Options& o) {
         gl::Readback::read_now(ref_fb, ref_img);
         ref_ms.push_back(ms_since(rt));
         psnr.push_back(image::compare(frame_img, ref_img).psnr_db);
+        psnr_box4.push_back(
+            image::compare(image::box_downsample(frame_img, 4), image::box_downsample(ref_img, 4))
+                .psnr_db);
         if (!o.frames_dir.empty()) {
           save_png(ref_img, o.frames_dir, "reference", frames);
           save_png(image::diff_image(frame_img, ref_img), o.frames_dir, "diff", frames);
@@ -303,14 +306,23 @@ int run(const Options& o) {
   if (psnr.empty()) {
     j["reference"] = nullptr;
   } else {
-    j["reference"] = {{"frames_compared", psnr.size()},
-                      {"psnr_db_mean", std::accumulate(psnr.begin(), psnr.end(), 0.0) / double(psnr.size())},
-                      {"psnr_db_min", *std::min_element(psnr.begin(), psnr.end())},
-                      // The same cameras drawn as true geometry in the same run: a speed ratio
-                      // that machine load cannot skew (both sides see the same load).
-                      {"true_frame_ms_mean", std::accumulate(ref_ms.begin(), ref_ms.end(), 0.0) / double(ref_ms.size())},
-                      {"speedup_vs_true", (std::accumulate(ref_ms.begin(), ref_ms.end(), 0.0) / double(ref_ms.size())) /
-                                              std::max(1e-9, std::accumulate(frame_ms.begin(), frame_ms.end(), 0.0) / double(frame_ms.size()))}};
+    j["reference"] = {
+        {"frames_compared", psnr.size()},
+        {"psnr_db_mean", std::accumulate(psnr.begin(), psnr.end(), 0.0) / double(psnr.size())},
+        {"psnr_db_min", *std::min_element(psnr.begin(), psnr.end())},
+        // Both frames averaged over 4x4 blocks first: without the pixel-level
+        // aliasing of one-pixel foliage, which caps the plain PSNR near 20 dB.
+        {"psnr_box4_db_mean",
+         std::accumulate(psnr_box4.begin(), psnr_box4.end(), 0.0) / double(psnr_box4.size())},
+        {"psnr_box4_db_min", *std::min_element(psnr_box4.begin(), psnr_box4.end())},
+        // The same cameras drawn as true geometry in the same run: a speed ratio
+        // that machine load cannot skew (both sides see the same load).
+        {"true_frame_ms_mean",
+         std::accumulate(ref_ms.begin(), ref_ms.end(), 0.0) / double(ref_ms.size())},
+        {"speedup_vs_true",
+         (std::accumulate(ref_ms.begin(), ref_ms.end(), 0.0) / double(ref_ms.size())) /
+             std::max(1e-9, std::accumulate(frame_ms.begin(), frame_ms.end(), 0.0) /
+                                double(frame_ms.size()))}};
   }
   if (frame_log.is_open()) {
     frame_log.close();

@@ -95,6 +95,27 @@ Comparison compare(const Image& a, const Image& b) {
   return c;
 }
 
+Image box_downsample(const Image& img, int factor) {
+  if (factor <= 1 || img.width <= 0 || img.height <= 0) return img;
+  const int w = (img.width + factor - 1) / factor, h = (img.height + factor - 1) / factor;
+  Image out(w, h);
+  for (int by = 0; by < h; ++by) {
+    const int y1 = std::min(img.height, (by + 1) * factor);
+    for (int bx = 0; bx < w; ++bx) {
+      const int x1 = std::min(img.width, (bx + 1) * factor);
+      unsigned sum[4] = {0, 0, 0, 0}, n = 0;
+      for (int y = by * factor; y < y1; ++y) {
+        const uint8_t* p = img.row(y) + bx * factor * 4;
+        for (int x = bx * factor; x < x1; ++x, p += 4, ++n)
+          for (int ch = 0; ch < 4; ++ch) sum[ch] += p[ch];
+      }
+      uint8_t* q = out.row(by) + bx * 4;
+      for (int ch = 0; ch < 4; ++ch) q[ch] = uint8_t((sum[ch] + n / 2) / n);
+    }
+  }
+  return out;
+}
+
 Image diff_image(const Image& a, const Image& b, float gain) {
   const int w = std::min(a.width, b.width), h = std::min(a.height, b.height);
   Image d(w, h);

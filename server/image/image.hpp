@@ -8,6 +8,7 @@
 //   Image img{w, h}; ...fill img.pixels (top row first, RGBA8)...
 //   std::string err; if (!write_image(img, "out.png", err)) ...;
 //   Comparison c = compare(a, b);   // c.psnr_db, c.max_abs, c.mean_abs
+//   compare(box_downsample(a, 4), box_downsample(b, 4))  // the same without pixel aliasing
 // DOES NOT
 //   Encode the streaming JPEG (see stream/encoder), touch GL, or flip rows: producers hand over
 //   top-row-first pixels.
@@ -43,6 +44,11 @@ struct Comparison {
 };
 // Compares RGB channels (alpha ignored).
 Comparison compare(const Image& a, const Image& b);
+// Each `factor` x `factor` block averaged into one pixel (all four channels, rounded); a
+// partial block at the right or bottom edge averages what it has. factor <= 1: a copy.
+// Comparing box-filtered frames takes out pixel-level aliasing (one-pixel foliage that true
+// geometry and an impostor sample differently) and keeps errors of shape, place and colour.
+Image box_downsample(const Image& img, int factor);
 // |a-b| per channel scaled by `gain`, opaque: for failure artefacts.
 Image diff_image(const Image& a, const Image& b, float gain = 4.0f);
 // Flips rows in place (GL readback is bottom row first).

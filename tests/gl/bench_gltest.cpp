@@ -112,6 +112,12 @@ TEST(BenchCli, ShortImpostorRunWritesTheWholeReport) {
   EXPECT_LE(j["cache"]["bytes"].get<double>(), 8.0 * 1024 * 1024) << "cache_mb respected";
   EXPECT_EQ(j["reference"]["frames_compared"], 4);
   EXPECT_GT(j["reference"]["psnr_db_mean"].get<double>(), 10.0);
+  // Averaging 4x4 blocks first can only lower the squared error (a block's mean difference,
+  // squared, is at most its mean squared difference), up to 8-bit rounding.
+  EXPECT_GE(j["reference"]["psnr_box4_db_mean"].get<double>(),
+            j["reference"]["psnr_db_mean"].get<double>() - 0.01);
+  EXPECT_GE(j["reference"]["psnr_box4_db_min"].get<double>(),
+            j["reference"]["psnr_db_min"].get<double>() - 0.01);
   fs::remove_all(dir);
 }
 

@@ -1,0 +1,1 @@
+canopy_test(image_test SOURCES image_test.cpp LIBS canopy_image)
