@@ -68,4 +68,13 @@ void Readback::read_now(const Framebuffer& fb, image::Image& out) {
   copy_flipped(raw.data(), fb.width(), fb.height(), out);
 }
 
+void Readback::read_gl_order(const Framebuffer& fb, image::Image& out) {
+  out.width = fb.width();
+  out.height = fb.height();
+  out.pixels.resize(size_t(out.width) * out.height * 4);
+  glBindFramebuffer(GL_READ_FRAMEBUFFER, fb.fbo());
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  glReadPixels(0, 0, out.width, out.height, GL_RGBA, GL_UNSIGNED_BYTE, out.pixels.data());
+}
+
 }  // namespace canopy::gl

@@ -1,7 +1,9 @@
 // canopy::gl::Readback — pixels from an FBO to memory without stalling on the frame just drawn.
 // Two pixel-buffer objects: start(fb) queues an asynchronous glReadPixels into one; finish()
 // maps the other (the previous frame's), so the CPU copies frame N-1 while the GPU draws N.
-// read_now() is the synchronous path (reference frames, tests). Rows come out top first.
+// read_now() is the synchronous path (reference frames, tests). Rows come out top first,
+// except from read_gl_order(): the server's path, for an encoder that takes bottom-up rows
+// (TurboJPEG), so the render thread copies no rows.
 // Render thread only.
 #pragma once
 
@@ -28,6 +30,8 @@ class Readback {
   int pending() const { return pending_; }
 
   static void read_now(const Framebuffer& fb, image::Image& out);
+  // As read_now, but rows stay in GL order, BOTTOM row first (not image::Image's usual order).
+  static void read_gl_order(const Framebuffer& fb, image::Image& out);
 
  private:
   struct Slot {

@@ -181,7 +181,7 @@ void RenderLoop::render_main() {
     req.last_frame_ms = vit->second.last_frame_ms;
     const engine::FrameStats st = eng->render(vit->second.view, req, fit->second);
     const std::int64_t tr = now_us();
-    gl::Readback::read_now(fit->second, job.image);
+    gl::Readback::read_gl_order(fit->second, job.image);  // bottom row first: see encode_main
     const std::int64_t t1 = now_us();
     job.render_ms = ms_between(t0, t1);
     ServerMetrics::RenderParts parts;
@@ -236,8 +236,9 @@ void RenderLoop::encode_main() {
       jobs_.pop_front();
     }
     const std::int64_t t0 = now_us();
-    const bool ok = job.image.width > 0 &&
-                    enc.encode(job.image.pixels.data(), job.image.width, job.image.height, job.quality, false, jpg);
+    const bool ok = job.image.width > 0 && enc.encode(job.image.pixels.data(), job.image.width,
+                                                      job.image.height, job.quality,
+                                                      /*bottom_up=*/true, jpg);
     if (!ok) {
       {
         std::lock_guard lock(job.session->mu);

@@ -56,7 +56,7 @@ class RenderLoop {
  private:
   struct Job {
     std::shared_ptr<Session> session;
-    image::Image image;
+    image::Image image;  // rows bottom first, as GL keeps them (the encoder flips for free)
     int quality = 80;
     protocol::FrameHeader header;
     std::uint64_t render_no = 0;

@@ -2,6 +2,7 @@
 // baking checked against true geometry from the baking viewpoint.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numeric>
 #include <set>
@@ -93,6 +94,15 @@ TEST_F(RenderGL, PboReadbackEqualsSynchronousRead) {
   EXPECT_EQ(first.pixels, sync_img.pixels);
   // Rows come out top first: the sky (light blue) is at the top, not the ground.
   EXPECT_GT(sync_img.row(0)[2], 200);
+  // The server's path keeps GL's order: the same rows, bottom first.
+  image::Image gl_order;
+  gl::Readback::read_gl_order(fb, gl_order);
+  ASSERT_EQ(gl_order.width, sync_img.width);
+  ASSERT_EQ(gl_order.height, sync_img.height);
+  for (int y = 0; y < sync_img.height; ++y)
+    ASSERT_TRUE(std::equal(sync_img.row(y), sync_img.row(y) + sync_img.width * 4,
+                           gl_order.row(sync_img.height - 1 - y)))
+        << "row " << y;
 }
 
 // Where the tree is: pixels that are not (nearly) the sky colour.

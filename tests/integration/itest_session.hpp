@@ -54,6 +54,7 @@ inline std::string tiny_scene() {
 struct Frame {
   proto::FrameHeader h;
   int jpeg_w = 0, jpeg_h = 0;
+  std::vector<std::uint8_t> jpeg;  // the payload, for tests that decode it
 };
 
 struct Session {  // one viewer connection
@@ -91,6 +92,7 @@ struct Session {  // one viewer connection
       const auto& dh = std::get<proto::DecodedHeader>(d);
       Frame f;
       f.h = dh.header;
+      f.jpeg.assign(p + dh.payload_offset, p + dh.payload_offset + dh.payload_size);
       EXPECT_TRUE(dec.header({p + dh.payload_offset, dh.payload_size}, f.jpeg_w, f.jpeg_h))
           << dec.error();
       ws.send_text(proto::serialize(proto::ClientMessage{proto::Ack{f.h.frame_id}}));

@@ -122,6 +122,19 @@ TEST_F(ServerTest, HelloWelcomeFramesEchoSeq) {
   EXPECT_EQ(first->jpeg_h, 240);
   EXPECT_EQ(first->h.width, 320);
   EXPECT_GE(first->h.send_us, first->h.recv_us);
+  {  // upright: the sky (light blue) is mostly in the upper half, the ground in the lower one
+    codec::JpegDecoder dec;
+    int fw = 0, fh = 0;
+    std::vector<std::uint8_t> rgba;
+    ASSERT_TRUE(dec.decode(first->jpeg, fw, fh, rgba)) << dec.error();
+    const auto blue = [&](int y0, int y1) {
+      double sum = 0;
+      for (int y = y0; y < y1; ++y)
+        for (int x = 0; x < fw; ++x) sum += rgba[(std::size_t(y) * fw + x) * 4 + 2];
+      return sum / (double(y1 - y0) * fw);
+    };
+    EXPECT_GT(blue(0, fh / 2), blue(fh / 2, fh) + 20.0) << "the frame is upside down";
+  }
 
   ASSERT_TRUE(s.send(camera(1, 25)));
   auto f1 = s.frame_where([](const Frame& f) { return f.h.camera_seq == 1; });
