@@ -91,6 +91,10 @@ double ms_since(Clock::time_point t) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
 }
 
+double mean(const std::vector<double>& v) {
+  return v.empty() ? 0.0 : std::accumulate(v.begin(), v.end(), 0.0) / double(v.size());
+}
+
 double percentile(std::vector<double> v, double p) {
   if (v.empty()) return 0;
   std::sort(v.begin(), v.end());
@@ -144,12 +148,13 @@ int run(const Options& o) {
     if (ec) return std::fprintf(stderr, "canopy-bench: --frames: %s\n", ec.message().c_str()), 3;
   }
   std::ofstream frame_log;
+  const auto frame_log_error = [&] {
+    std::fprintf(stderr, "canopy-bench: --frame-log: cannot write %s\n", o.frame_log.c_str());
+    return 3;
+  };
   if (!o.frame_log.empty()) {
     frame_log.open(o.frame_log);
-    if (!frame_log)
-      return std::fprintf(stderr, "canopy-bench: --frame-log: cannot write %s\n",
-                          o.frame_log.c_str()),
-             3;
+    if (!frame_log) return frame_log_error();
     frame_log << "frame,t_s,frame_ms,timed,plan_ms,bake_ms,bakes,true_ms,quads_ms,draw_ms,"
                  "critical,true_trees,impostors,scene_quality,triangles\n";
   }
@@ -306,30 +311,21 @@ int run(const Options& o) {
   if (psnr.empty()) {
     j["reference"] = nullptr;
   } else {
-    j["reference"] = {
-        {"frames_compared", psnr.size()},
-        {"psnr_db_mean", std::accumulate(psnr.begin(), psnr.end(), 0.0) / double(psnr.size())},
-        {"psnr_db_min", *std::min_element(psnr.begin(), psnr.end())},
-        // Both frames averaged over 4x4 blocks first: without the pixel-level
-        // aliasing of one-pixel foliage, which caps the plain PSNR near 20 dB.
-        {"psnr_box4_db_mean",
-         std::accumulate(psnr_box4.begin(), psnr_box4.end(), 0.0) / double(psnr_box4.size())},
-        {"psnr_box4_db_min", *std::min_element(psnr_box4.begin(), psnr_box4.end())},
-        // The same cameras drawn as true geometry in the same run: a speed ratio
-        // that machine load cannot skew (both sides see the same load).
-        {"true_frame_ms_mean",
-         std::accumulate(ref_ms.begin(), ref_ms.end(), 0.0) / double(ref_ms.size())},
-        {"speedup_vs_true",
-         (std::accumulate(ref_ms.begin(), ref_ms.end(), 0.0) / double(ref_ms.size())) /
-             std::max(1e-9, std::accumulate(frame_ms.begin(), frame_ms.end(), 0.0) /
-                                double(frame_ms.size()))}};
+    j["reference"] = {{"frames_compared", psnr.size()},
+                      {"psnr_db_mean", mean(psnr)},
+                      {"psnr_db_min", *std::min_element(psnr.begin(), psnr.end())},
+                      // Both frames averaged over 4x4 blocks first: without the pixel-level
+                      // aliasing of one-pixel foliage, which caps the plain PSNR near 20 dB.
+                      {"psnr_box4_db_mean", mean(psnr_box4)},
+                      {"psnr_box4_db_min", *std::min_element(psnr_box4.begin(), psnr_box4.end())},
+                      // The same cameras drawn as true geometry in the same run: a speed ratio
+                      // that machine load cannot skew (both sides see the same load).
+                      {"true_frame_ms_mean", mean(ref_ms)},
+                      {"speedup_vs_true", mean(ref_ms) / std::max(1e-9, mean(frame_ms))}};
   }
   if (frame_log.is_open()) {
     frame_log.close();
-    if (!frame_log)
-      return std::fprintf(stderr, "canopy-bench: --frame-log: cannot write %s\n",
-                          o.frame_log.c_str()),
-             3;
+    if (!frame_log) return frame_log_error();
   }
   if (!write_json_atomic(o.report, j, err)) return std::fprintf(stderr, "canopy-bench: %s\n", err.c_str()), 3;
   std::fprintf(stderr, "canopy-bench: %s %lld frames, %.2f FPS mean, p95 %.1f ms -> %s\n",

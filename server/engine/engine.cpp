@@ -163,14 +163,7 @@ bool Engine::init(const impostor::Config& cfg, std::string& error) {
   for (int c = 0; c < sizing.class_count(); ++c) atlas_cfg.sizes.push_back(sizing.texels_of(c));
   atlas_cfg.max_layers = max_layers;
   atlas_cfg.max_bytes = size_t(sizing.budget_bytes());
-  if (atlas_cfg.max_bytes > 0) {
-    const int top = sizing.texels_of(sizing.class_count() - 1);
-    int layers = 0;
-    while (layers < max_layers &&
-           gl::ImpostorAtlas::layers_bytes(top, layers + 1) <= atlas_cfg.max_bytes)
-      ++layers;
-    atlas_cfg.initial_layers = layers;
-  }
+  atlas_cfg.initial_layers = atlas_cfg.max_bytes > 0 ? gl::AtlasConfig::kFillCap : 0;
   if (!atlas_.init(atlas_cfg, error)) return false;
   const char* renderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
   const bool software = renderer && std::string(renderer).find("llvmpipe") != std::string::npos;

@@ -200,6 +200,13 @@ bool ImpostorAtlas::init(const AtlasConfig& config, std::string& error) {
     }
   }
   cfg_.max_layers = std::max({cfg_.max_layers, cfg_.initial_layers, 1});
+  if (cfg_.initial_layers == AtlasConfig::kFillCap) {
+    if (!cfg_.max_bytes) {
+      error = "impostor atlas: filling the cap at init needs a cap (max_bytes)";
+      return false;
+    }
+    cfg_.initial_layers = fit_layers(cfg_.max_layers);
+  }
   if (cfg_.max_bytes && bytes_for(cfg_.initial_layers) > cfg_.max_bytes) {
     error = "impostor atlas: " + std::to_string(cfg_.initial_layers) + " initial layers need " +
             std::to_string(bytes_for(cfg_.initial_layers) >> 10) + " KiB, over the cap of " +
@@ -321,10 +328,15 @@ int ImpostorAtlas::used(int size_class) const {
   return size_class >= 0 && size_class < class_count() ? used_[size_t(size_class)] : 0;
 }
 
+int ImpostorAtlas::fit_layers(int wanted) const {
+  int layers = std::min(cfg_.max_layers, wanted);
+  while (layers > 0 && cfg_.max_bytes && bytes_for(layers) > cfg_.max_bytes) --layers;
+  return layers;
+}
+
 // Doubles the array (at least 2 layers, at most max_layers and what fits under the byte cap).
 bool ImpostorAtlas::grow() {
-  int layers = std::min(cfg_.max_layers, std::max(2, layers_ * 2));
-  while (layers > layers_ && cfg_.max_bytes && bytes_for(layers) > cfg_.max_bytes) --layers;
+  const int layers = fit_layers(std::max(2, layers_ * 2));
   if (layers <= layers_) return false;
   resize(layers);
   ++grows_;

@@ -12,7 +12,8 @@
 //   fraction, so coverage survives minification). Drawing is one instanced call, front to back,
 //   alpha-tested with screen-door dither; samples are clamped inside the slot (no bleeding).
 //   MEMORY: bytes() is everything held (array with mips, bake depth buffer). The array grows by
-//   doubling while it fits under max_bytes and never exceeds it.
+//   doubling while it fits under max_bytes and never exceeds it, or is created full at init
+//   (initial_layers = kFillCap) and never grows.
 // USAGE
 //   ImpostorAtlas atlas; atlas.init({{32, 64, 128, 256, 512}, 0, 2048, 64 << 20}, err);
 //   if (!atlas.has_room(2)) ...                                   // allocate(2) would fail
@@ -43,7 +44,9 @@ namespace canopy::gl {
 struct AtlasConfig {
   std::vector<int> sizes;  // slot edge per size class: consecutive powers of two, ascending;
                            // the largest is the layer size
-  int initial_layers = 0;  // layers created by init (0: on first allocation)
+  static constexpr int kFillCap = -1;
+  int initial_layers = 0;  // layers created by init (0: on first allocation; kFillCap: all that
+                           // fit under max_bytes and max_layers, so it never grows)
   int max_layers = 0;      // growth limit (e.g. GL_MAX_ARRAY_TEXTURE_LAYERS)
   size_t max_bytes = 0;    // cap on bytes() (0 = none); the initial layers must fit under it
 };
@@ -134,6 +137,7 @@ class ImpostorAtlas {
   };
   void build_mips(Slot slot);
   bool grow();
+  int fit_layers(int wanted) const;  // at most wanted and max_layers, bytes under the cap
   void resize(int layers);  // keeps (copies) every existing layer, every level
   size_t bytes_for(int layers) const { return layers_bytes(layer_size(), layers); }
   void push_free(int size_class, int layer, int x, int y);

@@ -61,11 +61,9 @@ bool Readback::finish(image::Image& out) {
 }
 
 void Readback::read_now(const Framebuffer& fb, image::Image& out) {
-  std::vector<uint8_t> raw(size_t(fb.width()) * fb.height() * 4);
-  glBindFramebuffer(GL_READ_FRAMEBUFFER, fb.fbo());
-  glPixelStorei(GL_PACK_ALIGNMENT, 1);
-  glReadPixels(0, 0, fb.width(), fb.height(), GL_RGBA, GL_UNSIGNED_BYTE, raw.data());
-  copy_flipped(raw.data(), fb.width(), fb.height(), out);
+  image::Image raw;
+  read_gl_order(fb, raw);
+  copy_flipped(raw.pixels.data(), raw.width, raw.height, out);
 }
 
 void Readback::read_gl_order(const Framebuffer& fb, image::Image& out) {
