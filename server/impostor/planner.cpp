@@ -424,7 +424,9 @@ void Planner::execute_bakes(Device& dev) {
     ne.lod_quality = lod_quality_of(w.o->model, ch.lod);
     ne.size_class = cache_.class_for(w.ri_star);
     ne.now_ms = now_ms_;
+    const auto t_dev = Clock::now();  // the device's time is the bake's, not planning overhead
     const EntryId id = cache_.insert(dev, ne);
+    device_ms_ += ms_since(t_dev);
     if (id == kNoEntry) {
       ++plan_.failed_bakes;
       continue;
@@ -449,7 +451,9 @@ void Planner::execute_bakes(Device& dev) {
     req.radius = w.o->radius;
     req.height = w.o->height;
     req.yaw_deg = w.o->yaw_deg;
+    const auto t_bake = Clock::now();
     dev.bake(req, e.slot);
+    device_ms_ += ms_since(t_bake);
     fresh_entries_.push_back(id);
     const float est = cost_.bake_ms(w.o->model, ch.lod);
     plan_.bakes.push_back({req, w.fit.id, ch.benefit, est, ch.forced});
@@ -590,6 +594,7 @@ const FramePlan& Planner::plan(const FrameInput& in, Device& dev) {
   fresh_entries_.clear();
   chosen_.clear();
   bakes_this_frame_ = 0;
+  device_ms_ = 0.0f;
 
   cam_ = make_frame(in.camera);
   sec_differs_ = false;
@@ -623,11 +628,12 @@ const FramePlan& Planner::plan(const FrameInput& in, Device& dev) {
   execute_bakes(dev);
   assign();
   finish_accounting(charged);
-  const float tail_ms = ms_since(t_tail);
+  // The tail's own time: without the device calls, whose cost the bakes' learned phi carries.
+  const float tail_ms = std::max(0.0f, ms_since(t_tail) - device_ms_);
   tail_ema_ms_ = tail_ema_ms_ == 0.0f
                      ? tail_ms
                      : (1.0f - cfg_.overhead_ema_k) * tail_ema_ms_ + cfg_.overhead_ema_k * tail_ms;
-  plan_.overhead_ms = ms_since(t0);
+  plan_.overhead_ms = std::max(0.0f, ms_since(t0) - device_ms_);
 
   prev_camera_ = in.camera;
   has_prev_ = true;

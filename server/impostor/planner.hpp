@@ -106,7 +106,7 @@ struct FramePlan {
   std::vector<BakeItem> bakes;  // in the order they were issued to the device
   float budget_ms = 0.0f;
   float carry_in_ms = 0.0f;          // time carried from the previous frame (may be negative)
-  float overhead_ms = 0.0f;          // the planner's own measured time this frame
+  float overhead_ms = 0.0f;  // the planner's own measured time this frame (not the device's)
   float charged_overhead_ms = 0.0f;  // what was subtracted for it when budgeting
   float est_draw_ms = 0.0f;          // estimated draw time of `draws`
   float est_bake_ms = 0.0f;          // estimated time of `bakes`
@@ -189,6 +189,7 @@ class Planner {
   float last_allotted_ = 0.0f;  // budget + carry of the previous frame
   float last_carry_out_ = 0.0f;
   float tail_ema_ms_ = 0.0f;
+  float device_ms_ = 0.0f;  // time spent in the device's calls this frame (not overhead)
   std::uint32_t rr_cursor_ = 0;
   bool rr_started_ = false;
   double now_ms_ = 0.0;

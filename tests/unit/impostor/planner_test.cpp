@@ -3,10 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <glm/geometric.hpp>
 #include <glm/trigonometric.hpp>
 #include <random>
+#include <thread>
 #include <vector>
 
 #include "impostor/recording_device.hpp"
@@ -615,6 +617,33 @@ TEST(ImpostorPlanner, PlannersSharingACacheReuseEachOthersImpostors) {
   const FramePlan& pc = alone.plan(input(camera_at({0.5f, 0, 0}), objs, 0.0f), dev);
   EXPECT_EQ(pc.draws[0].current.kind, Kind::true_geometry);
   EXPECT_TRUE(pc.draws[0].fallback);
+}
+
+// A device whose bakes take real time, as the GL device's do on a software rasteriser.
+class SlowBakeDevice final : public Device {
+ public:
+  SlotHandle allocate(const SlotSpec& spec) override { return inner.allocate(spec); }
+  void release(SlotHandle slot) override { inner.release(slot); }
+  void bake(const BakeRequest& request, SlotHandle slot) override {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    inner.bake(request, slot);
+  }
+  RecordingDevice inner;
+};
+
+TEST(ImpostorPlanner, TheDevicesTimeIsNotChargedAsPlanningOverhead) {
+  // Bakes cost their learned phi in the plan; charging their time again as the planner's own
+  // overhead counted them twice and left a loose budget unspent (frames 10 % early).
+  Config c = quiet_config();
+  c.ignore_overhead = false;
+  SlowBakeDevice dev;
+  Planner planner(c);
+  const auto objs = row_of_ten();
+  const FramePlan& p1 = planner.plan(input(camera_at({0, 0, 0}), objs, 100.0f), dev);
+  ASSERT_GE(p1.bakes.size(), 5u);  // at least 100 ms in the device
+  EXPECT_LT(p1.overhead_ms, 20.0f);
+  const FramePlan& p2 = planner.plan(input(camera_at({0, 0, 0}), objs, 100.0f, 16.0), dev);
+  EXPECT_LT(p2.charged_overhead_ms, 20.0f);
 }
 
 }  // namespace
