@@ -42,7 +42,9 @@ struct Planner::Work {
   float est_ms = 0.0f;  // draw cost as analysed (before bakes)
   glm::vec3 vo{0.0f, 0.0f, 1.0f};
   int lods = 1;
+  int true_lod = -1;  // >= 0: drawn true at this LOD with spare time (select_spare_true)
   bool critical = false;
+  bool in_view = false;  // in the primary view (g > 0)
   bool chosen = false;
   bool baked = false;
   Fit fit;
@@ -56,6 +58,7 @@ struct Planner::Option {
   float q_old = 0.0f;
   std::uint32_t work = 0;
   int lod = 0;
+  float keep = 1.0f;  // spare-time options: the churn bonus in `ratio`
 };
 
 struct Planner::ObjState {
@@ -171,6 +174,7 @@ void Planner::analyse_one(const VisibleObject& o, Work& w) {
   const float rnd =
       cfg_.wr > 0.0f ? random01(static_cast<std::uint64_t>(cfg_.seed), frame_, o.object) : 0.0f;
   w.tau = importance(cfg_, g1, g2, rnd);
+  w.in_view = g1 > 0.0f;
   w.critical = w.tau > cfg_.critical_threshold || inside_cylinder(cyl, cam_.position) ||
                w.d <= w.c * cfg_.critical_distance_factor;
   w.ri_star =
@@ -280,7 +284,7 @@ void Planner::push_options(std::uint32_t wi, float q_old, std::vector<Option>& o
     const float benefit = (q_new - q_old) * w.tau;
     if (!(q_new - q_old > kMinGain) || !(benefit > 0.0f)) continue;
     const float time = cost_.bake_ms(w.o->model, lod) - saved;
-    const Option o{benefit / std::max(time, 1e-6f), benefit, time, q_new, q_old, wi, lod};
+    const Option o{benefit / std::max(time, 1e-6f), benefit, time, q_new, q_old, wi, lod, 1.0f};
     if (!any || o.ratio > best.ratio) best = o;
     any = true;
   }
@@ -341,6 +345,7 @@ void Planner::select_gremm(float free_ms) {
                         : free_ms;
   const auto max_bakes = static_cast<std::size_t>(cfg_.max_bakes_per_frame);
   const auto min_bakes = static_cast<std::size_t>(cfg_.min_bakes_per_frame);
+  float spent = 0.0f;
   while (!options_.empty() && chosen_.size() < max_bakes) {
     std::pop_heap(options_.begin(), options_.end(), by_ratio);
     const Option opt = options_.back();
@@ -354,7 +359,79 @@ void Planner::select_gremm(float free_ms) {
     if (forced && opt.q_new - opt.q_old < cfg_.forced_min_gain) continue;
     chosen_.push_back({opt.work, opt.lod, opt.benefit, opt.time, opt.q_new, forced});
     remaining -= opt.time;
+    spent += opt.time;
     w.chosen = true;
+  }
+  spare_ms_ = std::max(0.0f, free_ms - spent);
+}
+
+// Spare time to true geometry: the free time the bakes left is spent on drawing the objects
+// that gain most quality per millisecond true instead of as impostors (or true at a finer LOD
+// than their fallback), so a loose budget buys a better picture instead of an early frame.
+// Greedy by gain per millisecond like the bakes; a taken option is followed by the object's
+// best step to a finer LOD from there (so plenty of time reaches LOD 0 through cheaper steps),
+// and an option that does not fit is skipped (a cheaper one may), up to kMaxSkips in a row.
+bool Planner::true_option(std::uint32_t wi, float q_cur, float cur_ms, int below_lod, float keep,
+                          Option& out) const {
+  const Work& w = work_[wi];
+  bool any = false;
+  for (int lod = 0; lod < below_lod; ++lod) {
+    const float q = gamma_lod(lod_quality_of(w.o->model, lod), w.ri_star, cfg_.k_lod_px);
+    const float gain = (q - q_cur) * w.tau;
+    if (!(q - q_cur > kMinGain) || !(gain > 0.0f)) continue;
+    const float time = std::max(cost_.true_ms(w.o->model, lod) - cur_ms, 1e-6f);
+    const Option o{keep * gain / time, gain, time, q, q_cur, wi, lod, keep};
+    if (!any || o.ratio > out.ratio) out = o;
+    any = true;
+  }
+  return any;
+}
+
+void Planner::select_spare_true() {
+  float spare = cfg_.spare_true_fraction * spare_ms_;
+  if (!(spare > 0.0f)) return;
+  constexpr int kMaxSkips = 16;
+  options_.clear();
+  for (std::uint32_t wi = 0; wi < work_.size(); ++wi) {
+    Work& w = work_[wi];
+    if (w.critical || w.baked || !w.in_view) continue;
+    rematch(w);  // this frame's bakes may serve it already
+    const bool has_impostor = w.fit.id != kNoEntry;
+    const int fallback_lod = w.lods - 1;
+    const float q_cur = has_impostor ? w.fit.quality
+                                     : gamma_lod(lod_quality_of(w.o->model, fallback_lod),
+                                                 w.ri_star, cfg_.k_lod_px);
+    if (!(1.0f - q_cur > kMinGain)) continue;
+    const float cur_ms = has_impostor ? cost_.quad_ms() : cost_.true_ms(w.o->model, fallback_lod);
+    const ObjState* st = state_of(w.o->object);
+    const bool kept = st && st->last_frame + 1 == frame_ && st->cur.kind == Kind::true_geometry;
+    Option o;
+    if (true_option(wi, q_cur, cur_ms, has_impostor ? w.lods : fallback_lod,
+                    kept ? cfg_.spare_true_keep : 1.0f, o))
+      options_.push_back(o);
+  }
+  const auto by_ratio = [](const Option& a, const Option& b) { return a.ratio < b.ratio; };
+  std::make_heap(options_.begin(), options_.end(), by_ratio);
+  int skips = 0;
+  while (!options_.empty() && skips < kMaxSkips) {
+    std::pop_heap(options_.begin(), options_.end(), by_ratio);
+    const Option opt = options_.back();
+    options_.pop_back();
+    if (opt.time > spare) {
+      ++skips;
+      continue;
+    }
+    skips = 0;
+    spare -= opt.time;
+    Work& w = work_[opt.work];
+    w.true_lod = opt.lod;
+    // The next step from here, if any, competes with everything else.
+    Option next;
+    if (true_option(opt.work, opt.q_new, cost_.true_ms(w.o->model, opt.lod), opt.lod, opt.keep,
+                    next)) {
+      options_.push_back(next);
+      std::push_heap(options_.begin(), options_.end(), by_ratio);
+    }
   }
 }
 
@@ -514,6 +591,11 @@ void Planner::assign() {
       rep = {Kind::true_geometry, 0, kNoEntry};
       d.quality = lod_quality_of(w.o->model, 0);
       ++plan_.critical;
+    } else if (w.true_lod >= 0) {
+      rep = {Kind::true_geometry, w.true_lod, kNoEntry};
+      d.quality = gamma_lod(lod_quality_of(w.o->model, w.true_lod), w.ri_star, cfg_.k_lod_px);
+      if (w.fit.id != kNoEntry) cache_.touch(w.fit.id);  // kept warm for when the time is gone
+      ++plan_.spare_true;
     } else if (w.fit.id != kNoEntry) {
       rep = {Kind::impostor, 0, w.fit.id};
       d.quality = w.fit.quality;
@@ -594,6 +676,7 @@ const FramePlan& Planner::plan(const FrameInput& in, Device& dev) {
   fresh_entries_.clear();
   chosen_.clear();
   bakes_this_frame_ = 0;
+  spare_ms_ = 0.0f;
   device_ms_ = 0.0f;
 
   cam_ = make_frame(in.camera);
@@ -626,6 +709,7 @@ const FramePlan& Planner::plan(const FrameInput& in, Device& dev) {
       break;
   }
   execute_bakes(dev);
+  if (cfg_.planner == PlannerKind::gremm) select_spare_true();
   assign();
   finish_accounting(charged);
   // The tail's own time: without the device calls, whose cost the bakes' learned phi carries.

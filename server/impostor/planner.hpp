@@ -28,7 +28,10 @@
 //   the plan does not see, such as the caller's readback, is absorbed and the mean frame time
 //   converges on the budget). Objects on a re-rendered impostor switch to the new one when it
 //   fits them better. Objects with no usable impostor that were not baked are drawn true at
-//   their coarsest LOD (`fallback`).
+//   their coarsest LOD (`fallback`). GREMM then spends what the bakes left of the free time
+//   (spare_true_fraction of it) on drawing the non-critical objects in view that gain most
+//   quality per millisecond true (at their best LOD) instead of as impostors (`spare_true`;
+//   those drawn so last frame get a spare_true_keep bonus against churn).
 //   Config::planner selects the baselines instead: `threshold` (Schaufler 1995: bake for every
 //   object whose error 1-q exceeds threshold_error, no budget) and `roundrobin` (a fixed
 //   roundrobin_per_frame refreshes per frame, objects in id order, in turn). Every planner caps
@@ -117,6 +120,7 @@ struct FramePlan {
   float scene_quality = 1.0f;        // eq 5.7
   std::uint32_t critical = 0, impostors = 0, true_draws = 0, fallbacks = 0, forced_bakes = 0;
   std::uint32_t failed_bakes = 0;  // chosen but the cache had no room
+  std::uint32_t spare_true = 0;    // non-critical objects drawn true with spare time
 };
 
 class Planner {
@@ -158,6 +162,9 @@ class Planner {
   void select_gremm(float free_ms);
   void select_threshold();
   void select_roundrobin();
+  void select_spare_true();
+  bool true_option(std::uint32_t wi, float q_cur, float cur_ms, int below_lod, float keep,
+                   Option& out) const;
   void push_options(std::uint32_t wi, float q_old, std::vector<Option>& options) const;
   float new_quality(const Work& w, int lod) const;
   float new_quality(const Work& w, int lod, float res) const;
@@ -189,6 +196,7 @@ class Planner {
   float last_allotted_ = 0.0f;  // budget + carry of the previous frame
   float last_carry_out_ = 0.0f;
   float tail_ema_ms_ = 0.0f;
+  float spare_ms_ = 0.0f;   // free time the greedy left unspent this frame
   float device_ms_ = 0.0f;  // time spent in the device's calls this frame (not overhead)
   std::uint32_t rr_cursor_ = 0;
   bool rr_started_ = false;

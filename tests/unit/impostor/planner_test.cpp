@@ -7,6 +7,7 @@
 #include <cmath>
 #include <glm/geometric.hpp>
 #include <glm/trigonometric.hpp>
+#include <memory>
 #include <random>
 #include <thread>
 #include <vector>
@@ -644,6 +645,71 @@ TEST(ImpostorPlanner, TheDevicesTimeIsNotChargedAsPlanningOverhead) {
   EXPECT_LT(p1.overhead_ms, 20.0f);
   const FramePlan& p2 = planner.plan(input(camera_at({0, 0, 0}), objs, 100.0f, 16.0), dev);
   EXPECT_LT(p2.charged_overhead_ms, 20.0f);
+}
+
+// Ten trees of ten models with three LODs (true: 2, 1 and 0.5 ms), none cached, at most one
+// bake a frame: trees without an impostor are drawn true at LOD 2 (5 ms), the bake costs
+// 1 - 0.498 ms net, and a budget of 5.502 + `spare` leaves `spare` unspent.
+struct SpareCase {
+  std::unique_ptr<Planner> planner;
+  FramePlan plan;
+};
+
+SpareCase plan_with_spare(float spare, float fraction = 0.0f) {
+  Config c = quiet_config();
+  c.max_bakes_per_frame = 1;
+  c.initial_bake_ms = 1.0f;
+  c.spare_true_fraction = fraction;
+  SpareCase out{std::make_unique<Planner>(c), {}};
+  std::vector<VisibleObject> objs;
+  for (std::uint32_t i = 0; i < 10; ++i) {
+    objs.push_back(tree(i, {-20.0f + 4.0f * static_cast<float>(i), 0.0f, -50.0f}, i, 3));
+    out.planner->cost().observe_true(i, 0, 2.0f);
+    out.planner->cost().observe_true(i, 1, 1.0f);
+    out.planner->cost().observe_true(i, 2, 0.5f);
+  }
+  RecordingDevice dev;
+  out.plan = out.planner->plan(input(camera_at({0, 0, 0}), objs, 5.502f + spare), dev);
+  return out;
+}
+
+TEST(ImpostorPlanner, SpareTimeDrawsTheTreesThatGainMostTrue) {
+  const SpareCase off = plan_with_spare(2.2f, -1.0f);
+  ASSERT_EQ(off.plan.bakes.size(), 1u);
+  EXPECT_EQ(off.plan.spare_true, 0u);
+  EXPECT_EQ(off.plan.fallbacks, 9u);
+  EXPECT_NEAR(off.plan.carry_out_ms, 2.2f, 1e-3f);
+
+  // 2.2 ms: a few trees one or two LODs finer, the most important first, within the budget.
+  const SpareCase some = plan_with_spare(2.2f);
+  ASSERT_EQ(some.plan.bakes.size(), 1u);
+  EXPECT_GE(some.plan.spare_true, 2u);
+  EXPECT_LE(some.plan.spare_true, 4u);  // the cheapest step is 0.5 ms
+  EXPECT_LE(some.plan.planned_ms, some.plan.budget_ms + 1e-4f);
+  EXPECT_GT(some.plan.scene_quality, off.plan.scene_quality);
+  float least_promoted = 1.0f, most_left = 0.0f;
+  for (const DrawItem& d : some.plan.draws) {
+    if (d.current.kind != Kind::true_geometry) continue;
+    if (d.fallback) {
+      EXPECT_EQ(d.current.lod, 2);
+      most_left = std::max(most_left, d.importance);
+    } else {
+      EXPECT_LT(d.current.lod, 2);
+      least_promoted = std::min(least_promoted, d.importance);
+    }
+  }
+  EXPECT_GT(least_promoted, most_left);
+
+  // Plenty of time: every tree that was not baked is drawn true at LOD 0.
+  const SpareCase all = plan_with_spare(50.0f);
+  EXPECT_EQ(all.plan.spare_true, 9u);
+  EXPECT_EQ(all.plan.fallbacks, 0u);
+  for (const DrawItem& d : all.plan.draws) {
+    if (d.current.kind == Kind::true_geometry) {
+      EXPECT_EQ(d.current.lod, 0);
+    }
+  }
+  EXPECT_LE(all.plan.planned_ms, all.plan.budget_ms + 1e-4f);
 }
 
 }  // namespace
