@@ -187,8 +187,9 @@ int run(const Options& o) {
     if (t_s >= o.duration) break;
     const Clock::time_point frame_start = Clock::now();
     double excluded_this = 0;
-    engine::FrameRequest req{path.path->at(t_s), o.mode, float(o.target_fps),
-                             ms_since(start) - excluded_ms, float(last_frame_ms)};
+    engine::FrameRequest req{path.path->at(t_s),   o.mode,
+                             float(o.target_fps),  ms_since(start) - excluded_ms,
+                             float(last_frame_ms), {}};
     const engine::FrameStats s = eng.render(view, req, fb);
     true_objects += s.true_draws;
     sum_tris += double(s.triangles);

@@ -350,8 +350,7 @@ FrameStats Engine::render(View& view, const FrameRequest& req, const gl::Framebu
       scene::Frustum::from_camera(req.camera, aspect, kNearPlane, kFarPlane);
   forest_.visible(frustum, visible_);
   s.visible = uint32_t(visible_.size());
-  const glm::mat4 view_m = req.camera.view();
-  const glm::mat4 proj = req.camera.projection(aspect, kNearPlane, kFarPlane);
+  scene::Camera camera = req.camera;
 
   if (req.mode == Mode::Impostor) {
     gather_objects(view, req.camera.pos, s);
@@ -376,17 +375,23 @@ FrameStats Engine::render(View& view, const FrameRequest& req, const gl::Framebu
     s.scene_quality = plan.scene_quality;
   }
 
+  if (req.refresh_camera) s.camera_refreshed = req.refresh_camera(camera);
+  const glm::mat4 view_m = camera.view();
+  const glm::mat4 proj = camera.projection(aspect, kNearPlane, kFarPlane);
   const double td = now_ms();
   renderer_.begin(fb, view_m, proj);
   if (const gl::GpuTerrain* terrain = gpu_->terrain()) {
-    gpu_->visible_tiles(frustum, tiles_);
+    gpu_->visible_tiles(s.camera_refreshed
+                            ? scene::Frustum::from_camera(camera, aspect, kNearPlane, kFarPlane)
+                            : frustum,
+                        tiles_);
     renderer_.draw_terrain(*terrain, tiles_);
   }
   if (req.mode == Mode::True) {
     draw_true(visible_, s);
     s.triangles = renderer_.triangles_drawn();
   } else {
-    draw_planned(view, visible_, proj * view_m, req.camera.pos, s);
+    draw_planned(view, visible_, proj * view_m, camera.pos, s);
   }
   s.terrain_triangles = renderer_.terrain_triangles_drawn();
   glFinish();  // the frame is complete when render() returns (readback follows)

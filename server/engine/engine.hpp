@@ -22,6 +22,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -51,6 +52,12 @@ struct FrameRequest {
   float target_fps = 20.0f;
   double now_ms = 0.0;
   float last_frame_ms = 0.0f;  // measured whole-frame time of the previous frame (0 = unknown)
+  // Late latching: called once the frame is planned and its impostors baked, just before it is
+  // drawn. It may replace `camera` with a newer one (return true); the frame is then drawn
+  // from that camera with the plan made for the first (trees culled by the first camera's
+  // frustum, impostors chosen for it: the camera moves little within one frame). The time
+  // from the newest camera to the finished frame is then the drawing only.
+  std::function<bool(scene::Camera&)> refresh_camera;
 };
 
 struct FrameStats {
@@ -61,6 +68,7 @@ struct FrameStats {
   // one in kTimedEvery. Otherwise bake_ms, true_ms and quads_ms are submission times only and
   // the rasterisation they cause lands in draw_ms.
   bool timed = true;
+  bool camera_refreshed = false;  // FrameRequest::refresh_camera gave a newer camera
   uint32_t visible = 0, true_draws = 0, impostors = 0, bakes = 0, critical = 0;
   uint32_t clusters = 0;  // far clusters planned as one object (cluster impostors)
   size_t triangles = 0;

@@ -201,6 +201,11 @@ void ServerMetrics::nonfinite_camera() {
   ++nonfinite_;
 }
 
+void ServerMetrics::camera_latched() {
+  std::lock_guard lock(mu_);
+  ++latched_;
+}
+
 void ServerMetrics::protocol_error() {
   std::lock_guard lock(mu_);
   ++protocol_errors_;
@@ -226,6 +231,9 @@ std::string ServerMetrics::prometheus(int sessions, int capacity) const {
   counter(out, "canopy_sessions_idle_timeout_total", "Sessions closed with 1008 idle_timeout.", timed_out_);
   counter(out, "canopy_render_nonfinite_camera_total",
           "Poses whose view or projection matrix was not finite (frame skipped; should stay 0).", nonfinite_);
+  counter(out, "canopy_render_camera_latched_total",
+          "Frames drawn from a camera that arrived while they were planned (late latching).",
+          latched_);
   counter(out, "canopy_protocol_errors_total", "Protocol errors detected (replied to or not).", protocol_errors_);
   counter(out, "canopy_frames_sent_total", "Binary frames written to sockets.", frames_sent_);
   counter(out, "canopy_frames_dropped_total", "Frames replaced by a newer one before sending.", frames_dropped_);

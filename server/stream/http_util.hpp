@@ -86,6 +86,7 @@ class ServerMetrics {
   void session_rejected(std::string_view reason);  // full, unauthorized, ...
   void session_timed_out();                        // idle timeout (1008 idle_timeout)
   void nonfinite_camera();                         // render thread: a pose that would give NaN
+  void camera_latched();  // render thread: a frame drawn from a camera newer than it planned for
   void protocol_error();
   // Impostor cache totals (render thread): bytes the entries use, entries, and the GPU memory
   // the texture atlas holds (arrays, mips, bake depth), all bounded by the budget.
@@ -97,7 +98,7 @@ class ServerMetrics {
   mutable std::mutex mu_;
   std::uint64_t frames_sent_ = 0, frames_dropped_ = 0, bytes_sent_ = 0;
   std::uint64_t sessions_total_ = 0, rejected_full_ = 0, rejected_auth_ = 0, protocol_errors_ = 0;
-  std::uint64_t timed_out_ = 0, nonfinite_ = 0;
+  std::uint64_t timed_out_ = 0, nonfinite_ = 0, latched_ = 0;
   std::uint64_t cache_bytes_ = 0, cache_entries_ = 0, atlas_bytes_ = 0, budget_bytes_ = 0;
   Histogram frame_, render_, encode_, latency_;
   Histogram plan_, bake_, draw_, readback_;

@@ -179,7 +179,22 @@ void RenderLoop::render_main() {
     req.target_fps = float(refined ? std::max(1.0, set.target_fps / 2.0) : set.target_fps);
     req.now_ms = double(t0) / 1000.0;
     req.last_frame_ms = vit->second.last_frame_ms;
+    // Late latching: a camera that arrived while the frame was planned and baked is the one it
+    // is drawn from (and echoes), so its latency counts the drawing only.
+    const float aspect = float(set.width) / float(set.height);
+    req.refresh_camera = [&](scene::Camera& cam) {
+      std::lock_guard lock(best->mu);
+      if (best->camera_seq == job.header.camera_seq) return false;
+      const scene::Camera newer = to_camera(best->pose);
+      if (!finite_camera(newer, aspect)) return false;
+      cam = newer;
+      vit->second.last_good = newer;
+      job.header.camera_seq = best->camera_seq;
+      job.header.recv_us = best->camera_recv_us;
+      return true;
+    };
     const engine::FrameStats st = eng->render(vit->second.view, req, fit->second);
+    if (st.camera_refreshed) metrics_.camera_latched();
     const std::int64_t tr = now_us();
     gl::Readback::read_gl_order(fit->second, job.image);  // bottom row first: see encode_main
     const std::int64_t t1 = now_us();

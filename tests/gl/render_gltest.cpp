@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <numeric>
 #include <set>
 #include <string>
@@ -65,13 +66,54 @@ TEST_F(RenderGL, ReferenceTinyForestTrueGeometry) {
   engine::View view = eng.make_view();
   gl::Framebuffer fb(160, 120);
   const engine::FrameStats s =
-      eng.render(view, {overview(*forest_), engine::Mode::True, 20.0f, 0.0, 0.0f}, fb);
+      eng.render(view, {overview(*forest_), engine::Mode::True, 20.0f, 0.0, 0.0f, {}}, fb);
   EXPECT_EQ(s.visible, 5u) << "all five trees are in front of the camera";
   image::Image img;
   gl::Readback::read_now(fb, img);
   // llvmpipe versions differ in rounding and edge rules by a level or two on a few pixels;
   // a wrong transform, colour or missing tree moves the mean by tens of levels.
   EXPECT_TRUE(testing::matches_reference(img, "tiny-forest", {2.0, 30.0}));
+}
+
+TEST_F(RenderGL, LateLatchingDrawsTheFrameFromTheRefreshedCamera) {
+  // Planned for camera A, refreshed to B (a few degrees of turn later) before drawing: the
+  // frame is B's view, not A's; a refresh that declines leaves A's frame as it was.
+  engine::Engine eng(*forest_);
+  std::string err;
+  ASSERT_TRUE(eng.init({}, err)) << err;
+  engine::View view = eng.make_view();
+  gl::Framebuffer fb(160, 120);
+  const scene::Camera a = overview(*forest_);
+  scene::Camera b = a;
+  b.yaw += 4.0f;
+  b.pitch += 2.0f;
+  image::Image img_a, img_b, latched, declined;
+  const auto draw = [&](const scene::Camera& cam, std::function<bool(scene::Camera&)> refresh,
+                        image::Image& out) {
+    engine::FrameRequest req{cam, engine::Mode::True, 20.0f, 0.0, 0.0f, std::move(refresh)};
+    const engine::FrameStats s = eng.render(view, req, fb);
+    gl::Readback::read_now(fb, out);
+    return s.camera_refreshed;
+  };
+  EXPECT_FALSE(draw(a, {}, img_a));
+  EXPECT_FALSE(draw(b, {}, img_b));
+  int calls = 0;
+  EXPECT_TRUE(draw(
+      a,
+      [&](scene::Camera& c) {
+        ++calls;
+        c = b;
+        return true;
+      },
+      latched));
+  EXPECT_EQ(calls, 1);
+  EXPECT_FALSE(draw(
+      a, [&](scene::Camera&) { return false; }, declined));
+  EXPECT_EQ(declined.pixels, img_a.pixels);
+  const double to_b = image::compare(latched, img_b).psnr_db;
+  const double to_a = image::compare(latched, img_a).psnr_db;
+  EXPECT_GT(to_b, 30.0) << "drawn from B (trees culled by A's frustum may miss at an edge)";
+  EXPECT_LT(to_a, to_b - 10.0);
 }
 
 TEST_F(RenderGL, PboReadbackEqualsSynchronousRead) {
@@ -82,7 +124,7 @@ TEST_F(RenderGL, PboReadbackEqualsSynchronousRead) {
   gl::Framebuffer fb(96, 64);
   gl::Readback rb;
   image::Image first, async_img, sync_img;
-  eng.render(view, {overview(*forest_), engine::Mode::True, 20.0f, 0.0, 0.0f}, fb);
+  eng.render(view, {overview(*forest_), engine::Mode::True, 20.0f, 0.0, 0.0f, {}}, fb);
   gl::Readback::read_now(fb, sync_img);
   ASSERT_TRUE(rb.start(fb));
   ASSERT_TRUE(rb.start(fb));
@@ -339,8 +381,8 @@ TEST_F(RenderGL, EngineTextureMemoryStaysWithinCacheBudget) {
   for (int frame = 0; frame < 40; ++frame) {
     cam.pos.z = 30.0f - 1.2f * float(frame);  // through the forest, trees near and far
     cam.yaw = 8.0f * float(frame);
-    const engine::FrameStats s = eng.render(
-        view, {cam, engine::Mode::Impostor, 20.0f, 50.0 * frame, 50.0f}, fb);
+    const engine::FrameStats s =
+        eng.render(view, {cam, engine::Mode::Impostor, 20.0f, 50.0 * frame, 50.0f, {}}, fb);
     bakes += s.bakes;
     peak = std::max(peak, eng.atlas_bytes());
     ASSERT_LE(eng.atlas_bytes(), budget) << "frame " << frame;
@@ -511,7 +553,8 @@ TEST_F(RenderGL, SoftwareTimingSamplesFrames) {
   for (uint64_t f = 0; f < frames; ++f)
     timed +=
         eng.render(view,
-                   {overview(*forest_), engine::Mode::Impostor, 20.0f, double(f) * 50.0, 0.0f}, fb)
+                   {overview(*forest_), engine::Mode::Impostor, 20.0f, double(f) * 50.0, 0.0f, {}},
+                   fb)
             .timed;
   EXPECT_EQ(timed, software ? engine::kTimedWarmup + 3 : frames);
 
@@ -550,14 +593,14 @@ TEST_F(RenderGL, FarClustersBecomeOneImpostorEach) {
   far.fov = 30;  // the clusters cover a small part of the frame: not critical
   engine::FrameStats s;
   for (int frame = 0; frame < 12; ++frame)
-    s = eng.render(view, {far, engine::Mode::Impostor, 20.0f, 50.0 * frame, 50.0f}, fb);
+    s = eng.render(view, {far, engine::Mode::Impostor, 20.0f, 50.0 * frame, 50.0f, {}}, fb);
   EXPECT_EQ(s.visible, 5u);
   EXPECT_EQ(s.clusters, clusters) << "every cluster is far";
   EXPECT_EQ(s.impostors, clusters) << "one impostor per cluster, once baked";
   EXPECT_EQ(s.true_draws, 0u);
   image::Image imp, truth;
   gl::Readback::read_now(fb, imp);
-  eng.render(view, {far, engine::Mode::True, 20.0f, 50.0 * 12, 50.0f}, fb);
+  eng.render(view, {far, engine::Mode::True, 20.0f, 50.0 * 12, 50.0f, {}}, fb);
   gl::Readback::read_now(fb, truth);
   size_t union_px = 0;
   const double overlap = iou(coverage(imp), coverage(truth), union_px);
@@ -570,7 +613,7 @@ TEST_F(RenderGL, FarClustersBecomeOneImpostorEach) {
 
   scene::Camera near = overview(*forest_);
   near.pos = {0.0f, forest_->layout().ground(0, 8) + 3.0f, 8.0f};
-  s = eng.render(view, {near, engine::Mode::Impostor, 20.0f, 50.0 * 13, 50.0f}, fb);
+  s = eng.render(view, {near, engine::Mode::Impostor, 20.0f, 50.0 * 13, 50.0f, {}}, fb);
   EXPECT_EQ(s.clusters, 0u) << "inside the forest every tree is its own object";
   EXPECT_GT(s.visible, 0u);
 }
