@@ -49,17 +49,19 @@ def fmt(v, spec="%.1f"):
 def row_pair(scene, target, t, i):
     ref = i.get("reference") or {}
     ratio = i["fps"]["mean"] / t["fps"]["mean"] if t["fps"]["mean"] else float("nan")
-    return ("| %s | %d | %g | %s | %s | %s | %s | %s | %s | %s |" % (
+    return ("| %s | %d | %g | %s | %s | %s | %s | %s | %s | %s | %s |" % (
         os.path.basename(scene).replace(".json", ""), i["instances"], target,
-        fmt(t["fps"]["mean"], "%.2f"), fmt(i["fps"]["mean"], "%.2f"), fmt(ratio, "%.1fx"),
+        fmt(t["fps"]["mean"], "%.2f"), fmt(i["fps"]["mean"], "%.2f"),
+        fmt(i["fps"].get("after_warmup"), "%.2f"), fmt(ratio, "%.1fx"),
         fmt(100 * i["failure_rate"], "%.2f %%"), fmt(ref.get("psnr_db_mean")),
         fmt(ref.get("psnr_box4_db_mean")), fmt(i["mean_scene_quality"], "%.2f")))
 
 
+# "after 2 s": the impostored rate without the start-up (canopy-bench's fps.after_warmup).
 # "PSNR 4x4": both frames averaged over 4x4 blocks first (no pixel-level foliage aliasing).
-HEADER = ("| scene | instances | target FPS | true FPS | impostored FPS | ratio | failure rate |"
-          " PSNR mean (dB) | PSNR 4x4 (dB) | scene quality |\n"
-          "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+HEADER = ("| scene | instances | target FPS | true FPS | impostored FPS | after 2 s | ratio |"
+          " failure rate | PSNR mean (dB) | PSNR 4x4 (dB) | scene quality |\n"
+          "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
 
 
 def machine():

@@ -104,6 +104,8 @@ TEST(BenchCli, ShortImpostorRunWritesTheWholeReport) {
   EXPECT_EQ(j["triangles_per_model"], 4254);
   EXPECT_EQ(j["frames"], 20) << "--fixed-dt 0.1 over 2 s";
   EXPECT_GT(j["fps"]["mean"].get<double>(), 0.0);
+  EXPECT_DOUBLE_EQ(j["fps"]["warmup_s"].get<double>(), 0.5) << "a quarter of 2 s";
+  EXPECT_GT(j["fps"]["after_warmup"].get<double>(), 0.0);  // frames 5-19
   EXPECT_LE(j["frame_ms"]["p50"].get<double>(), j["frame_ms"]["p95"].get<double>());
   EXPECT_LE(j["frame_ms"]["p95"].get<double>(), j["frame_ms"]["max"].get<double>());
   EXPECT_GE(j["failure_rate"].get<double>(), 0.0);
