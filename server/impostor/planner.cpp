@@ -404,7 +404,10 @@ void Planner::select_spare_true() {
     if (!(1.0f - q_cur > kMinGain)) continue;
     const float cur_ms = has_impostor ? cost_.quad_ms() : cost_.true_ms(w.o->model, fallback_lod);
     const ObjState* st = state_of(w.o->object);
-    const bool kept = st && st->last_frame + 1 == frame_ && st->cur.kind == Kind::true_geometry;
+    // Drawn true last frame other than as the coarsest-LOD fallback (with spare time, or
+    // critical then): keeping it so is what avoids churn.
+    const bool kept = st && st->last_frame + 1 == frame_ && st->cur.kind == Kind::true_geometry &&
+                      (has_impostor || st->cur.lod < fallback_lod);
     Option o;
     if (true_option(wi, q_cur, cur_ms, has_impostor ? w.lods : fallback_lod,
                     kept ? cfg_.spare_true_keep : 1.0f, o))

@@ -23,6 +23,8 @@ TEST(ImpostorConfig, ZeroMeansDefault) {
   EXPECT_FLOAT_EQ(r.transition_ms, 250.0f);
   EXPECT_EQ(r.planner, PlannerKind::gremm);
   EXPECT_FLOAT_EQ(r.cluster_factor, 0.0f) << "cluster impostors are off unless a scene asks";
+  EXPECT_FLOAT_EQ(r.spare_true_fraction, 1.0f);
+  EXPECT_FLOAT_EQ(r.spare_true_keep, 1.5f);
 }
 
 TEST(ImpostorConfig, ClusterFactorIsOffOrAtLeastOneAndAHalf) {
@@ -51,6 +53,11 @@ TEST(ImpostorConfig, NegativeSwitchesOffOnlyWhereAllowed) {
   EXPECT_FLOAT_EQ(r.wr, 0.0f);
   EXPECT_FLOAT_EQ(r.cache_mb, 0.0f);
   EXPECT_FLOAT_EQ(r.wp, 1.0f);
+  Config spare;
+  spare.spare_true_fraction = -1.0f;  // [off]: unspent time is only carried
+  spare.spare_true_keep = -1.0f;      // not [off]
+  EXPECT_FLOAT_EQ(spare.resolved().spare_true_fraction, 0.0f);
+  EXPECT_FLOAT_EQ(spare.resolved().spare_true_keep, 1.5f);
 }
 
 TEST(ImpostorConfig, ResolvedClampsAndRoundsTexels) {

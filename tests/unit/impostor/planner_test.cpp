@@ -712,5 +712,42 @@ TEST(ImpostorPlanner, SpareTimeDrawsTheTreesThatGainMostTrue) {
   EXPECT_LE(all.plan.planned_ms, all.plan.budget_ms + 1e-4f);
 }
 
+TEST(ImpostorPlanner, ATreeDrawnTrueWithSpareTimeKeepsItsPlaceAgainstAMarginallyBetterOne) {
+  // No impostors (no bake fits), ten trees drawn true at LOD 2 (0.5 ms; LOD 1: 1 ms), 0.6 ms
+  // spare: one tree one LOD finer. Frame 1 picks the central tree; frame 2 turns the camera a
+  // little toward its neighbour, now a few per cent more important. spare_true_keep 1.5 keeps
+  // the first; 1 (no bonus) hands the step over.
+  for (const float keep : {0.0f, 1.0f}) {  // 0: the default, 1.5
+    Config c = quiet_config();
+    c.initial_bake_ms = 1000.0f;
+    c.min_bakes_per_frame = -1;
+    c.min_bake_fraction = -1.0f;
+    c.spare_true_keep = keep;
+    Planner planner(c);
+    std::vector<VisibleObject> objs;
+    for (std::uint32_t i = 0; i < 10; ++i) {
+      objs.push_back(tree(i, {-20.0f + 4.0f * static_cast<float>(i), 0.0f, -50.0f}, 0, 3));
+    }
+    planner.cost().observe_true(0, 1, 1.0f);
+    planner.cost().observe_true(0, 2, 0.5f);
+    planner.cost().observe_true(0, 0, 2.0f);
+    RecordingDevice dev;
+    const auto finer = [](const FramePlan& p) {
+      std::vector<std::uint32_t> ids;
+      for (const DrawItem& d : p.draws)
+        if (d.current.kind == Kind::true_geometry && d.current.lod < 2) ids.push_back(d.object);
+      return ids;
+    };
+    const FramePlan& p1 = planner.plan(input(camera_at({0, 0, 0}), objs, 5.6f), dev);
+    ASSERT_TRUE(p1.bakes.empty());
+    ASSERT_EQ(finer(p1), std::vector<std::uint32_t>{5}) << "x = 0, straight ahead";
+    const glm::vec3 toward = glm::normalize(glm::vec3(-2.5f, 0.0f, -50.0f));
+    const FramePlan& p2 = planner.plan(input(camera_at({0, 0, 0}, toward), objs, 5.6f, 16.0), dev);
+    EXPECT_GT(p2.draws[4].importance, p2.draws[5].importance);
+    EXPECT_LT(p2.draws[4].importance, 1.2f * p2.draws[5].importance);
+    EXPECT_EQ(finer(p2), std::vector<std::uint32_t>{keep == 0.0f ? 5u : 4u}) << "keep " << keep;
+  }
+}
+
 }  // namespace
 }  // namespace canopy::impostor
