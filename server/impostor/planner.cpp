@@ -47,6 +47,7 @@ struct Planner::Work {
   bool in_view = false;  // in the primary view (g > 0)
   bool chosen = false;
   bool baked = false;
+  bool rematched = false;  // rematch() has seen this frame's bakes (it runs once)
   Fit fit;
 };
 
@@ -556,8 +557,11 @@ void Planner::execute_bakes(Device& dev) {
 
 // After the bakes: an object on a re-rendered impostor takes the new one if it fits it better
 // (else keeps the best old one); an object with none may find one of this frame's new ones.
+// Once per object: select_spare_true() asks first for the objects it considers, assign() for
+// every object.
 inline void Planner::rematch(Work& w) const {
-  if (bakes_this_frame_ == 0 || w.critical || w.baked) return;
+  if (bakes_this_frame_ == 0 || w.critical || w.baked || w.rematched) return;
+  w.rematched = true;
   if (w.fit.id == kNoEntry) {
     const FitQuery q = query_of(w);
     for (EntryId nid : fresh_entries_) {
