@@ -174,7 +174,13 @@ int run(const Options& o) {
   image::Image frame_img, ref_img;
   const bool tty = !o.quiet && isatty(STDERR_FILENO);
 
-  std::vector<double> frame_ms, frame_t, psnr, psnr_box4, ref_ms;
+  std::vector<double> frame_ms, psnr, psnr_box4, ref_ms;
+  // After warm-up: the frames from the first quarter of the run on (at most 2 s), without the
+  // start-up (shader compiles, the atlas allocated, the first impostors baked), which weighs
+  // on the mean of a short run; the rate a viewer sees once the scene is up.
+  const double warmup_s = std::min(2.0, 0.25 * o.duration);
+  double steady_ms = 0;
+  long long steady_frames = 0;
   double excluded_ms = 0, last_frame_ms = 0;  // time spent on references/saving: off the clock
   long long frames = 0, timed_frames = 0;
   size_t true_objects = 0, impostor_objects = 0;
@@ -235,7 +241,10 @@ int run(const Options& o) {
     ++frames;
     last_frame_ms = ms_since(frame_start) - excluded_this;  // render + readback of this frame
     frame_ms.push_back(last_frame_ms);
-    frame_t.push_back(t_s);
+    if (t_s >= warmup_s) {
+      steady_ms += last_frame_ms;
+      ++steady_frames;
+    }
     if (frame_log.is_open()) {
       char row[256];
       std::snprintf(row, sizeof row,
@@ -272,18 +281,6 @@ int run(const Options& o) {
   j["wall_s"] = total_s;
   j["fixed_dt"] = o.fixed_dt > 0 ? nlohmann::json(o.fixed_dt) : nlohmann::json(nullptr);
   j["frames"] = frames;
-  // After warm-up: the frames from the first quarter of the path on (at most 2 s), without the
-  // start-up (shader compiles, the atlas allocated, the first impostors baked), which weighs
-  // on the mean of a short run; the rate a viewer sees once the scene is up.
-  const double warmup_s =
-      std::min(2.0, 0.25 * (o.fixed_dt > 0 ? double(frames) * o.fixed_dt : o.duration));
-  double steady_ms = 0;
-  size_t steady_frames = 0;
-  for (size_t i = 0; i < frame_ms.size(); ++i) {
-    if (frame_t[i] < warmup_s) continue;
-    steady_ms += frame_ms[i];
-    ++steady_frames;
-  }
   j["fps"] = {
       {"mean", total_s > 0 ? double(frames) / total_s : 0.0},
       {"median", 1000.0 / std::max(1e-6, percentile(frame_ms, 0.5))},

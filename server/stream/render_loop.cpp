@@ -166,9 +166,10 @@ void RenderLoop::render_main() {
     if (fit == fbs.end()) fit = fbs.emplace(std::make_pair(set.width, set.height), gl::Framebuffer(set.width, set.height)).first;
 
     const bool refined = best_kind == FrameKind::refined;
+    const float aspect = float(set.width) / float(set.height);
     engine::FrameRequest req;
     req.camera = to_camera(pose);
-    if (finite_camera(req.camera, float(set.width) / float(set.height))) {
+    if (finite_camera(req.camera, aspect)) {
       vit->second.last_good = req.camera;
     } else {
       metrics_.nonfinite_camera();
@@ -181,7 +182,6 @@ void RenderLoop::render_main() {
     req.last_frame_ms = vit->second.last_frame_ms;
     // Late latching: a camera that arrived while the frame was planned and baked is the one it
     // is drawn from (and echoes), so its latency counts the drawing only.
-    const float aspect = float(set.width) / float(set.height);
     req.refresh_camera = [&](scene::Camera& cam) {
       std::lock_guard lock(best->mu);
       if (best->camera_seq == job.header.camera_seq) return false;
