@@ -10,12 +10,14 @@ namespace canopy::gl {
 namespace {
 
 constexpr int kMaxClasses = 8;
+constexpr GLuint kQuadAttribs = 5;  // vec4s per drawn quad: centre, right, up, region, cuts
 
 constexpr const char* kQuadVertex = R"(#version 450 core
 layout(location = 0) in vec4 i_centre_tint;
 layout(location = 1) in vec4 i_right_alpha;
 layout(location = 2) in vec4 i_up_layer;
 layout(location = 3) in vec4 i_region;  // texel rectangle in the layer: u0, v0, extent, max lod
+layout(location = 4) in vec4 i_cuts;    // the octagon: see octagon_cuts()
 out vec2 v_uv;
 flat out float v_layer;
 flat out float v_tint;
@@ -25,10 +27,22 @@ flat out vec4 v_region;
 uniform mat4 u_view_proj;
 uniform vec2 u_viewport;  // pixels
 uniform float u_layer_texels;
-const vec2 kCorner[4] = vec2[](vec2(-1, -1), vec2(1, -1), vec2(-1, 1), vec2(1, 1));
 vec2 to_pixels(vec4 clip) { return clip.xy / clip.w * 0.5 * u_viewport; }
+// The octagon's vertices counter-clockwise from the bottom edge (v0..v7), visited as a strip
+// 0 1 7 2 6 3 5 4; with no cuts the pairs on each corner coincide and it is the square.
+vec2 octagon_vertex(int k, vec4 s) {
+  if (k == 0) return vec2(1.0 - s.w, -1.0);
+  if (k == 1) return vec2(s.y - 1.0, -1.0);
+  if (k == 2) return vec2(1.0, 1.0 - s.y);
+  if (k == 3) return vec2(1.0, s.x - 1.0);
+  if (k == 4) return vec2(s.x - 1.0, 1.0);
+  if (k == 5) return vec2(1.0 - s.z, 1.0);
+  if (k == 6) return vec2(-1.0, s.z - 1.0);
+  return vec2(-1.0, 1.0 - s.w);
+}
+const int kStrip[8] = int[](0, 1, 7, 2, 6, 3, 5, 4);
 void main() {
-  vec2 c = kCorner[gl_VertexID];
+  vec2 c = octagon_vertex(kStrip[gl_VertexID], i_cuts);
   vec3 p = i_centre_tint.xyz + c.x * i_right_alpha.xyz + c.y * i_up_layer.xyz;
   v_uv = i_region.xy + (c * 0.5 + 0.5) * i_region.z;
   v_layer = i_up_layer.w;
@@ -140,6 +154,30 @@ glm::vec3 unrotate_y(const glm::vec3& v, float c, float s) {
 
 }  // namespace
 
+glm::vec4 octagon_cuts(std::span<const glm::vec2> points, float margin) {
+  glm::vec4 s(-1e30f);
+  for (const glm::vec2& p : points) {
+    if (!std::isfinite(p.x) || !std::isfinite(p.y)) continue;
+    s = glm::max(s, glm::vec4(p.x + p.y, p.x - p.y, -p.x + p.y, -p.x - p.y));
+  }
+  if (!(s.x > -1e29f)) return glm::vec4(2.0f);
+  const float m = std::isfinite(margin) ? std::max(margin, 0.0f) : 2.0f;
+  for (int i = 0; i < 4; ++i) s[i] = std::clamp(s[i] + m, 0.0f, 2.0f);
+  // Neighbouring cuts meet on an edge only if they sum to 2 or more: otherwise both move out
+  // (which only loosens the other pairs), so the vertices stay on the square's edges.
+  const auto meet = [](float& u, float& v) {
+    const float lack = 2.0f - (u + v);
+    if (lack <= 0.0f) return;
+    u = std::min(2.0f, u + 0.5f * lack);
+    v = std::max(v, 2.0f - u);
+  };
+  meet(s.y, s.w);  // bottom edge: a - b and -a - b
+  meet(s.x, s.y);  // right edge
+  meet(s.x, s.z);  // top edge
+  meet(s.z, s.w);  // left edge
+  return s;
+}
+
 QuadDraw place_quad(const BakedQuad& q, const InstanceGPU& inst, float model_height, Slot slot) {
   QuadDraw d;
   d.slot = slot;
@@ -149,6 +187,7 @@ QuadDraw place_quad(const BakedQuad& q, const InstanceGPU& inst, float model_hei
   d.up = rotate_y(q.up, inst.cos_yaw, inst.sin_yaw) * inst.scale;
   d.tint = inst.tint;
   d.alpha = inst.alpha;
+  d.cuts = q.cuts;
   return d;
 }
 
@@ -233,7 +272,7 @@ bool ImpostorAtlas::init(const AtlasConfig& config, std::string& error) {
   mip_prog_ = build_program(kMipVertex, kMipFragment, error);
   if (!mip_prog_) return false;
   glCreateVertexArrays(1, &quad_vao_);
-  for (GLuint a = 0; a < 4; ++a) {
+  for (GLuint a = 0; a < kQuadAttribs; ++a) {
     glEnableVertexArrayAttrib(quad_vao_, a);
     glVertexArrayAttribFormat(quad_vao_, a, 4, GL_FLOAT, GL_FALSE, a * 16);
     glVertexArrayAttribBinding(quad_vao_, a, 0);
@@ -389,9 +428,11 @@ BakedQuad ImpostorAtlas::bake(ForestRenderer& renderer, std::span<const TreeBatc
   // Fit an (asymmetric) frustum to the hull points, or to the cylinder (2 rings of 16 points,
   // radius inflated to cover the chords): the image-plane extent in tangent units.
   float x0 = 1e30f, x1 = -1e30f, y0 = 1e30f, y1 = -1e30f, z_near = 1e30f, z_far = 0;
+  bake_points_.clear();
   auto extend = [&](const glm::vec3& p) {
     const glm::vec4 v = view * glm::vec4(p, 1.0f);
     const float depth = std::max(-v.z, 1e-3f);
+    bake_points_.emplace_back(v.x / depth, v.y / depth);
     x0 = std::min(x0, v.x / depth);
     x1 = std::max(x1, v.x / depth);
     y0 = std::min(y0, v.y / depth);
@@ -436,6 +477,10 @@ BakedQuad ImpostorAtlas::bake(ForestRenderer& renderer, std::span<const TreeBatc
   q.up = unrotate_y(cam_up * (hy * dist), inst.cos_yaw, inst.sin_yaw) / s;
   q.view_dir = unrotate_y(dir, inst.cos_yaw, inst.sin_yaw);
   q.distance = dist / s;
+  // The octagon in the quad's own coordinates, with the same 2 % as the frustum for hull
+  // points between the support directions and two texels for the mip levels' wider texels.
+  for (glm::vec2& p : bake_points_) p = {(p.x - cx) / hx, (p.y - cy) / hy};
+  q.cuts = octagon_cuts(bake_points_, 0.04f + 4.0f / float(size));
   return q;
 }
 
@@ -476,7 +521,7 @@ void ImpostorAtlas::draw(std::span<QuadDraw> quads, const glm::mat4& view_proj,
   });
   const float inv = 1.0f / float(layer_size());
   std::vector<glm::vec4> data;
-  data.reserve(quads.size() * 4);
+  data.reserve(quads.size() * kQuadAttribs);
   for (const QuadDraw& q : quads) {
     const int size = size_of(q.slot.size_class);
     data.emplace_back(q.centre, q.tint);
@@ -484,6 +529,7 @@ void ImpostorAtlas::draw(std::span<QuadDraw> quads, const glm::mat4& view_proj,
     data.emplace_back(q.up, float(q.slot.layer));
     data.emplace_back(float(q.slot.x) * inv, float(q.slot.y) * inv, float(size) * inv,
                       float(mip_levels(size) - 1));
+    data.push_back(q.cuts);
   }
   const size_t bytes = data.size() * sizeof(glm::vec4);
   if (bytes > quad_cap_) {
@@ -493,7 +539,7 @@ void ImpostorAtlas::draw(std::span<QuadDraw> quads, const glm::mat4& view_proj,
     glNamedBufferStorage(quad_buf_, GLsizeiptr(quad_cap_), nullptr, GL_DYNAMIC_STORAGE_BIT);
   }
   glNamedBufferSubData(quad_buf_, 0, GLsizeiptr(bytes), data.data());
-  glVertexArrayVertexBuffer(quad_vao_, 0, quad_buf_, 0, 4 * sizeof(glm::vec4));
+  glVertexArrayVertexBuffer(quad_vao_, 0, quad_buf_, 0, kQuadAttribs * sizeof(glm::vec4));
 
   glUseProgram(quad_prog_);
   glUniformMatrix4fv(glGetUniformLocation(quad_prog_, "u_view_proj"), 1, GL_FALSE,
@@ -510,7 +556,7 @@ void ImpostorAtlas::draw(std::span<QuadDraw> quads, const glm::mat4& view_proj,
   glDisable(GL_BLEND);
   glBindVertexArray(quad_vao_);
   glBindTextureUnit(0, texture_);
-  glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, GLsizei(quads.size()));
+  glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 8, GLsizei(quads.size()));
   glBindVertexArray(0);
 }
 

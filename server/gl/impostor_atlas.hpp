@@ -11,6 +11,9 @@
 //   slot's own mip chain (down to 4x4) by averaging premultiplied colour (mean alpha = covered
 //   fraction, so coverage survives minification). Drawing is one instanced call, front to back,
 //   alpha-tested with screen-door dither; samples are clamped inside the slot (no bleeding).
+//   Each quad is drawn as an octagon: the square less the corners that the baked tree does not
+//   reach (octagon_cuts of its projected hull points), so the rasteriser does not shade the
+//   empty corners only to discard them (fill is what impostors cost on a software rasteriser).
 //   MEMORY: bytes() is everything held (array with mips, bake depth buffer). The array grows by
 //   doubling while it fits under max_bytes and never exceeds it, or is created full at init
 //   (initial_layers = kFillCap) and never grows.
@@ -77,6 +80,7 @@ struct BakedQuad {
   glm::vec3 up{0.0f};         // half-height vector
   glm::vec3 view_dir{0.0f};   // unit direction from the eye to the centre at bake time
   float distance = 0.0f;      // eye to centre, model units
+  glm::vec4 cuts{2.0f};       // the octagon drawn (octagon_cuts); 2 everywhere: the whole quad
 };
 
 struct QuadDraw {
@@ -86,7 +90,15 @@ struct QuadDraw {
   glm::vec3 up{0.0f};      // world half-height vector
   float tint = 1.0f;
   float alpha = 1.0f;
+  glm::vec4 cuts{2.0f};  // BakedQuad::cuts
 };
+
+// The octagon that holds `points`, given in the quad's own coordinates (a, b) in [-1, 1]^2
+// along its right and up vectors: the square cut by a+b <= x, a-b <= y, -a+b <= z, -a-b <= w
+// (the returned vector), each pushed out by `margin`. Every value lies in [0, 2] (2: that
+// corner is not cut) and neighbouring cuts sum to at least 2, so the octagon is convex with
+// its eight vertices on the square's edges. No points (or none finite): the whole square.
+glm::vec4 octagon_cuts(std::span<const glm::vec2> points, float margin);
 
 // World-space quad for an instance from a model-space BakedQuad.
 QuadDraw place_quad(const BakedQuad& q, const InstanceGPU& inst, float model_height, Slot slot);
@@ -156,6 +168,7 @@ class ImpostorAtlas {
   GLuint quad_prog_ = 0, mip_prog_ = 0;
   GLuint quad_vao_ = 0, quad_buf_ = 0;
   size_t quad_cap_ = 0;
+  std::vector<glm::vec2> bake_points_;  // bake(): the hull's projections (kept: no allocation)
   size_t peak_bytes_ = 0;
   uint64_t grows_ = 0;
 };

@@ -169,27 +169,42 @@ double iou(const std::vector<bool>& a, const std::vector<bool>& b, size_t& union
   return union_px ? double(inter) / double(union_px) : 0.0;
 }
 
-TEST_F(RenderGL, BakedImpostorMatchesTrueGeometryFromTheBakingViewpoint) {
-  engine::GpuForest gpu(*forest_);
-  gl::ForestRenderer renderer;
-  std::string err;
-  ASSERT_TRUE(renderer.init(err)) << err;
-  gl::ImpostorAtlas atlas;
-  ASSERT_TRUE(atlas.init({{128, 256}, 1, 4, 0}, err)) << err;
-  const treegen::Bounds b = forest_->models()[0].tree.bounds;
-
-  const std::vector<glm::vec3>& hull = forest_->models()[0].hull;
-  ASSERT_GT(hull.size(), 20u);
-  for (uint32_t object : {0u, 3u}) {  // two instances: different yaw, scale and position
-   for (bool fit_hull : {false, true}) {  // frustum fitted to the cylinder, or to the hull
-    const gl::InstanceGPU inst = gpu.instance(object);
-    scene::Camera cam;
+// What the bake tests share: the forest on the GPU, a renderer, an atlas of one layer of 256
+// (and 128 squares), and model 0's bounds and hull.
+struct BakeRig {
+  explicit BakeRig(const engine::Forest& f)
+      : gpu(f), b(f.models()[0].tree.bounds), hull(f.models()[0].hull) {}
+  bool init(std::string& err) {
+    return renderer.init(err) && atlas.init({{128, 256}, 1, 4, 0}, err);
+  }
+  // A 50 degree camera at `offset` from the centre of instance `inst`, aimed at it.
+  scene::Camera camera_on(const gl::InstanceGPU& inst, const glm::vec3& offset) const {
     const glm::vec3 centre(inst.x, inst.y + 0.5f * b.height * inst.scale, inst.z);
-    cam.pos = centre + glm::vec3(14.0f, 3.0f, 18.0f);
+    scene::Camera cam;
+    cam.pos = centre + offset;
     const glm::vec3 dir = glm::normalize(centre - cam.pos);
     cam.yaw = scene::yaw_toward(dir);
     cam.pitch = scene::pitch_toward(dir);
     cam.fov = 50;
+    return cam;
+  }
+  engine::GpuForest gpu;
+  gl::ForestRenderer renderer;
+  gl::ImpostorAtlas atlas;
+  treegen::Bounds b;
+  const std::vector<glm::vec3>& hull;
+};
+
+TEST_F(RenderGL, BakedImpostorMatchesTrueGeometryFromTheBakingViewpoint) {
+  BakeRig rig(*forest_);
+  std::string err;
+  ASSERT_TRUE(rig.init(err)) << err;
+  auto& [gpu, renderer, atlas, b, hull] = rig;
+  ASSERT_GT(hull.size(), 20u);
+  for (uint32_t object : {0u, 3u}) {  // two instances: different yaw, scale and position
+   for (bool fit_hull : {false, true}) {  // frustum fitted to the cylinder, or to the hull
+    const gl::InstanceGPU inst = gpu.instance(object);
+    const scene::Camera cam = rig.camera_on(inst, glm::vec3(14.0f, 3.0f, 18.0f));
     const int W = 256, H = 256;
     gl::Framebuffer fb(W, H);
     const glm::mat4 view = cam.view(), proj = cam.projection(1.0f, 0.1f, 500.0f);
@@ -234,6 +249,121 @@ TEST_F(RenderGL, BakedImpostorMatchesTrueGeometryFromTheBakingViewpoint) {
     std::printf("object %u, frustum fitted to the %s: coverage IoU %.3f over %zu px, PSNR %.1f dB\n",
                 object, fit_hull ? "hull" : "cylinder", overlap, union_px, psnr);
    }
+  }
+}
+
+// The octagon's cuts (pure CPU): whatever the points, the cuts lie in [0, 2] and neighbours
+// sum to 2 or more (vertices on the square's edges), and every finite point is inside.
+TEST(ImpostorOctagon, CutsHoldThePointsAndStayConvex) {
+  const auto check = [](std::span<const glm::vec2> pts, float margin) {
+    const glm::vec4 s = gl::octagon_cuts(pts, margin);
+    for (int i = 0; i < 4; ++i) {
+      EXPECT_GE(s[i], 0.0f);
+      EXPECT_LE(s[i], 2.0f);
+    }
+    EXPECT_GE(s.y + s.w, 2.0f - 1e-5f);  // bottom edge
+    EXPECT_GE(s.x + s.y, 2.0f - 1e-5f);  // right
+    EXPECT_GE(s.x + s.z, 2.0f - 1e-5f);  // top
+    EXPECT_GE(s.z + s.w, 2.0f - 1e-5f);  // left
+    for (const glm::vec2& p : pts) {
+      if (!std::isfinite(p.x) || !std::isfinite(p.y)) continue;
+      EXPECT_LE(p.x + p.y, s.x + 1e-6f);
+      EXPECT_LE(p.x - p.y, s.y + 1e-6f);
+      EXPECT_LE(-p.x + p.y, s.z + 1e-6f);
+      EXPECT_LE(-p.x - p.y, s.w + 1e-6f);
+    }
+    return s;
+  };
+  EXPECT_EQ(check({}, 0.05f), glm::vec4(2.0f)) << "no points: the whole square";
+  const float nan = std::nanf("");
+  const std::vector<glm::vec2> bad{{nan, 0.0f}, {0.0f, INFINITY}};
+  EXPECT_EQ(check(bad, 0.05f), glm::vec4(2.0f));
+  const std::vector<glm::vec2> corners{{-1, -1}, {1, -1}, {1, 1}, {-1, 1}};
+  EXPECT_EQ(check(corners, 0.0f), glm::vec4(2.0f)) << "a full square is not cut";
+  // A diamond touching the edges' midpoints: every corner cut to the diamond's edge.
+  const std::vector<glm::vec2> diamond{{0, -1}, {1, 0}, {0, 1}, {-1, 0}};
+  const glm::vec4 d = check(diamond, 0.0f);
+  for (int i = 0; i < 4; ++i) EXPECT_NEAR(d[i], 1.0f, 1e-6f);
+  check(std::vector<glm::vec2>{{0, 0}}, 0.1f);  // one point: cuts move out to stay on the edges
+  check(std::vector<glm::vec2>{{0.9f, -0.95f}, {0.85f, -0.9f}}, 0.0f);  // a corner only
+  check(diamond, std::nanf(""));  // a bad margin: no cut rather than a wrong one
+  std::uint32_t state = 12345;
+  const auto next = [&] {
+    state = state * 1664525u + 1013904223u;
+    return float(state >> 8) / float(1u << 24) * 2.0f - 1.0f;
+  };
+  for (int round = 0; round < 50; ++round) {
+    std::vector<glm::vec2> pts(size_t(1 + round % 7));
+    for (glm::vec2& p : pts) p = {next(), next()};
+    check(pts, 0.02f);
+  }
+}
+
+// Impostors are drawn as octagons cut to the baked tree: every texel the bake covered lies
+// inside (nothing is lost), a real share of the square's corners is left out (what the
+// rasteriser no longer shades), and the frame drawn is the one the whole square gives.
+TEST_F(RenderGL, ImpostorOctagonHoldsEveryCoveredTexel) {
+  BakeRig rig(*forest_);
+  std::string err;
+  ASSERT_TRUE(rig.init(err)) << err;
+  auto& [gpu, renderer, atlas, b, hull] = rig;
+  for (const glm::vec3 offset :
+       {glm::vec3(14, 3, 18), glm::vec3(-6, 16, 5), glm::vec3(9, -1, -7)}) {
+    const gl::InstanceGPU inst = gpu.instance(1);
+    const scene::Camera cam = rig.camera_on(inst, offset);
+    const gl::Slot slot = atlas.allocate(1);
+    ASSERT_TRUE(slot.valid());
+    const gl::BakedQuad q =
+        atlas.bake(renderer, gpu.mesh(0, 0), {cam.pos, inst, b.radius, b.height, hull}, slot);
+    const glm::vec4 s = q.cuts;
+    for (int i = 0; i < 4; ++i) {
+      EXPECT_GE(s[i], 0.0f);
+      EXPECT_LE(s[i], 2.0f);
+    }
+    std::vector<uint8_t> rgba;
+    atlas.read_slot(slot, rgba);
+    const int n = atlas.size_of(slot.size_class);
+    size_t covered = 0, outside = 0, in_octagon = 0;
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x) {
+        const float a = 2.0f * (float(x) + 0.5f) / float(n) - 1.0f;
+        const float c = 2.0f * (float(y) + 0.5f) / float(n) - 1.0f;
+        const bool inside = a + c <= s.x && a - c <= s.y && -a + c <= s.z && -a - c <= s.w;
+        in_octagon += inside;
+        if (rgba[(size_t(y) * size_t(n) + size_t(x)) * 4 + 3] == 0) continue;
+        ++covered;
+        outside += !inside;
+      }
+    EXPECT_GT(covered, size_t(n * n) / 10);
+    EXPECT_EQ(outside, 0u) << "covered texels outside the octagon, cuts " << s.x << " " << s.y
+                           << " " << s.z << " " << s.w;
+    const double share = double(in_octagon) / double(n * n);
+    EXPECT_LT(share, 0.9) << "the octagon should leave the empty corners out";
+
+    const int W = 200, H = 200;
+    gl::Framebuffer fb(W, H);
+    const glm::mat4 view = cam.view(), proj = cam.projection(1.0f, 0.1f, 500.0f);
+    image::Image cut, whole;
+    for (bool octagon : {true, false}) {
+      gl::QuadDraw d = gl::place_quad(q, inst, b.height, slot);
+      if (!octagon) d.cuts = glm::vec4(2.0f);
+      renderer.begin(fb, view, proj);
+      atlas.draw(std::span<gl::QuadDraw>(&d, 1), proj * view, cam.pos);
+      gl::Readback::read_now(fb, octagon ? cut : whole);
+    }
+    // Other triangles interpolate the texture coordinates with other rounding, which moves a
+    // handful of samples across a texel edge (measured: 8-14 of 160,000 bytes); anything lost
+    // to the cut would be whole leaves' worth of pixels.
+    size_t differ = 0;
+    for (size_t i = 0; i < cut.pixels.size(); ++i) differ += cut.pixels[i] != whole.pixels[i];
+    EXPECT_LT(differ, cut.pixels.size() / 2000) << "the octagon changed the frame";
+    const double psnr = image::compare(cut, whole).psnr_db;
+    EXPECT_GT(psnr, 45.0);
+    std::printf(
+        "octagon %.0f %% of the square (cuts %.2f %.2f %.2f %.2f), %zu texels covered; "
+        "frame against the whole square: %zu bytes differ, %.1f dB\n",
+        100.0 * share, double(s.x), double(s.y), double(s.z), double(s.w), covered, differ, psnr);
+    atlas.free(slot);
   }
 }
 
