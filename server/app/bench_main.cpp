@@ -183,6 +183,7 @@ int run(const Options& o) {
   long long steady_frames = 0;
   double excluded_ms = 0, last_frame_ms = 0;  // time spent on references/saving: off the clock
   long long frames = 0, timed_frames = 0;
+  long long floor_bound = 0;  // frames planned with no free time (see floor_bound_fraction)
   size_t true_objects = 0, impostor_objects = 0;
   double sum_terrain = 0, sum_true = 0, sum_quads = 0, sum_tris = 0, sum_plan = 0, sum_bake = 0,
          sum_draw = 0, sum_bakes = 0, sum_critical = 0, sum_clusters = 0;
@@ -208,6 +209,8 @@ int run(const Options& o) {
       sum_bake += s.bake_ms;
       sum_draw += s.draw_ms;
     }
+    if (o.mode == engine::Mode::Impostor && view.planner().last_plan().free_ms < 0.0f)
+      ++floor_bound;
     sum_bakes += s.bakes;
     sum_critical += s.critical;
     sum_clusters += s.clusters;
@@ -313,6 +316,10 @@ int run(const Options& o) {
   j["failures"] = or_null(m.failures);
   j["failure_rate"] = or_null(m.failure_rate);
   j["pops"] = or_null(m.pops);
+  // The share of frames whose draws (critical trees, impostors, fallbacks) and the planner's
+  // own time left no free time for re-renders: there the frame time is set by those floors and
+  // the never-starve bakes, not by the budget, so a higher target cannot be met by planning.
+  j["floor_bound_fraction"] = or_null(frames ? double(floor_bound) / double(frames) : 0.0);
   j["mean_scene_quality"] = or_null(m.mean_scene_quality);
   j["impostor_renders"] = or_null(m.impostor_renders);
   j["cache"] = imp ? nlohmann::json{{"entries", cs.entries}, {"bytes", cs.bytes},

@@ -94,10 +94,26 @@ TEST(BenchCli, ShortImpostorRunWritesTheWholeReport) {
   }
   std::ifstream f(report);
   const nlohmann::json j = nlohmann::json::parse(f);
-  for (const char* key : {"mode", "scene", "instances", "triangles_per_model", "width", "height",
-                          "target_fps", "duration_s", "frames", "fps", "frame_ms",
-                          "impostors_displayed", "failures", "failure_rate", "pops",
-                          "mean_scene_quality", "impostor_renders", "cache", "reference"})
+  for (const char* key : {"mode",
+                          "scene",
+                          "instances",
+                          "triangles_per_model",
+                          "width",
+                          "height",
+                          "target_fps",
+                          "duration_s",
+                          "frames",
+                          "fps",
+                          "frame_ms",
+                          "impostors_displayed",
+                          "failures",
+                          "failure_rate",
+                          "pops",
+                          "mean_scene_quality",
+                          "impostor_renders",
+                          "cache",
+                          "reference",
+                          "floor_bound_fraction"})
     EXPECT_TRUE(j.contains(key)) << key;
   EXPECT_EQ(j["mode"], "impostor");
   EXPECT_EQ(j["instances"], 12);
@@ -111,6 +127,8 @@ TEST(BenchCli, ShortImpostorRunWritesTheWholeReport) {
   EXPECT_GE(j["failure_rate"].get<double>(), 0.0);
   EXPECT_LE(j["failure_rate"].get<double>(), 1.0);
   EXPECT_GT(j["impostor_renders"].get<int>(), 0);
+  EXPECT_GE(j["floor_bound_fraction"].get<double>(), 0.0);
+  EXPECT_LE(j["floor_bound_fraction"].get<double>(), 1.0);
   EXPECT_LE(j["cache"]["bytes"].get<double>(), 8.0 * 1024 * 1024) << "cache_mb respected";
   EXPECT_EQ(j["reference"]["frames_compared"], 4);
   EXPECT_GT(j["reference"]["psnr_db_mean"].get<double>(), 10.0);
@@ -120,6 +138,39 @@ TEST(BenchCli, ShortImpostorRunWritesTheWholeReport) {
             j["reference"]["psnr_db_mean"].get<double>() - 0.01);
   EXPECT_GE(j["reference"]["psnr_box4_db_min"].get<double>(),
             j["reference"]["psnr_db_min"].get<double>() - 0.01);
+  fs::remove_all(dir);
+}
+
+// floor_bound_fraction counts the frames whose draws alone overran the budget: none at a loose
+// target; nearly all when every tree is critical (true geometry) and the budget is 1 ms.
+TEST(BenchCli, FloorBoundFractionCountsFramesWithNoFreeTime) {
+  namespace fs = std::filesystem;
+  const fs::path dir =
+      fs::temp_directory_path() / ("canopy-bench-floor-" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  const std::string trees =
+      R"("species": [{"name": "t", "preset": "thesis-4k", "seed": 2, "count": 12}])";
+  {
+    std::ofstream(dir / "loose.json")
+        << R"({"seed": 5, "terrain": {"size": [40, 40], "relief": 4}, )" << trees << "}";
+    std::ofstream(dir / "bound.json")
+        << R"({"seed": 5, "terrain": {"size": [40, 40], "relief": 4}, )" << trees
+        << R"(, "impostors": {"critical_threshold": 1e-6})"
+        << "}";
+  }
+  double fraction[2] = {-1, -1};
+  int i = 0;
+  for (const char* scene : {"loose.json", "bound.json"}) {
+    const fs::path report = dir / (std::string("r-") + scene);
+    const Exec r = run("--scene " + (dir / scene).string() + " --mode impostor --fixed-dt 0.1 " +
+                       "--duration 2 --width 96 --height 64 --quiet --report " + report.string() +
+                       (i == 0 ? " --target-fps 0.5" : " --target-fps 1000"));
+    ASSERT_EQ(r.code, 0) << r.output;
+    std::ifstream f(report);
+    fraction[i++] = nlohmann::json::parse(f)["floor_bound_fraction"].get<double>();
+  }
+  EXPECT_EQ(fraction[0], 0.0) << "a 2 s budget leaves free time in every frame";
+  EXPECT_GE(fraction[1], 0.9) << "12 trees of 4,254 triangles drawn true take more than 1 ms";
   fs::remove_all(dir);
 }
 
@@ -134,6 +185,7 @@ TEST(BenchCli, TrueModeLeavesImpostorFieldsNull) {
   EXPECT_EQ(j["mode"], "true");
   EXPECT_TRUE(j["failure_rate"].is_null());
   EXPECT_TRUE(j["cache"].is_null());
+  EXPECT_TRUE(j["floor_bound_fraction"].is_null());
   EXPECT_EQ(j["frames"], 2);
   EXPECT_GT(j["triangles_per_second"].get<double>(), 0.0);
   fs::remove(report);
