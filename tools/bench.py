@@ -49,19 +49,26 @@ def fmt(v, spec="%.1f"):
 def row_pair(scene, target, t, i):
     ref = i.get("reference") or {}
     ratio = i["fps"]["mean"] / t["fps"]["mean"] if t["fps"]["mean"] else float("nan")
-    return ("| %s | %d | %g | %s | %s | %s | %s | %s | %s | %s | %s |" % (
+    return ("| %s | %d | %g | %s | %s | %s | %s | %s | %s | %s | %s | %s |" % (
         os.path.basename(scene).replace(".json", ""), i["instances"], target,
         fmt(t["fps"]["mean"], "%.2f"), fmt(i["fps"]["mean"], "%.2f"),
         fmt(i["fps"].get("after_warmup"), "%.2f"), fmt(ratio, "%.1fx"),
         fmt(100 * i["failure_rate"], "%.2f %%"), fmt(ref.get("psnr_db_mean")),
-        fmt(ref.get("psnr_box4_db_mean")), fmt(i["mean_scene_quality"], "%.2f")))
+        fmt(ref.get("psnr_box4_db_mean")), fmt(i["mean_scene_quality"], "%.2f"),
+        fmt(pct(i.get("floor_bound_fraction")), "%.0f %%")))
+
+
+def pct(v):
+    return None if v is None else 100 * v
 
 
 # "after 2 s": the impostored rate without the start-up (canopy-bench's fps.after_warmup).
 # "PSNR 4x4": both frames averaged over 4x4 blocks first (no pixel-level foliage aliasing).
+# "floor-bound": frames whose draws left the planner no free time (the target is then out of
+# the planner's reach; canopy-bench's floor_bound_fraction).
 HEADER = ("| scene | instances | target FPS | true FPS | impostored FPS | after 2 s | ratio |"
-          " failure rate | PSNR mean (dB) | PSNR 4x4 (dB) | scene quality |\n"
-          "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+          " failure rate | PSNR mean (dB) | PSNR 4x4 (dB) | scene quality | floor-bound |\n"
+          "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
 
 
 def machine():
