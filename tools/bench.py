@@ -64,8 +64,8 @@ def pct(v):
 
 # "after 2 s": the impostored rate without the start-up (canopy-bench's fps.after_warmup).
 # "PSNR 4x4": both frames averaged over 4x4 blocks first (no pixel-level foliage aliasing).
-# "floor-bound": frames whose draws left the planner no free time (the target is then out of
-# the planner's reach; canopy-bench's floor_bound_fraction).
+# "floor-bound": frames whose planned draws exceed the frame budget itself (the target is
+# then out of the planner's reach; canopy-bench's floor_bound_fraction).
 HEADER = ("| scene | instances | target FPS | true FPS | impostored FPS | after 2 s | ratio |"
           " failure rate | PSNR mean (dB) | PSNR 4x4 (dB) | scene quality | floor-bound |\n"
           "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")

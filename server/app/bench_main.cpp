@@ -209,8 +209,10 @@ int run(const Options& o) {
       sum_bake += s.bake_ms;
       sum_draw += s.draw_ms;
     }
-    if (o.mode == engine::Mode::Impostor && view.planner().last_plan().free_ms < 0.0f)
-      ++floor_bound;
+    if (o.mode == engine::Mode::Impostor) {
+      const impostor::FramePlan& plan = view.planner().last_plan();
+      floor_bound += plan.free_ms - plan.carry_in_ms < 0.0f;  // the budget alone, no carry
+    }
     sum_bakes += s.bakes;
     sum_critical += s.critical;
     sum_clusters += s.clusters;
@@ -317,8 +319,9 @@ int run(const Options& o) {
   j["failure_rate"] = or_null(m.failure_rate);
   j["pops"] = or_null(m.pops);
   // The share of frames whose draws (critical trees, impostors, fallbacks) and the planner's
-  // own time left no free time for re-renders: there the frame time is set by those floors and
-  // the never-starve bakes, not by the budget, so a higher target cannot be met by planning.
+  // own time, as planned, exceed the frame budget itself (time carried from late frames
+  // aside): there the frame time is set by those floors and the never-starve bakes, not by
+  // the budget, so the target is out of the planner's reach.
   j["floor_bound_fraction"] = or_null(frames ? double(floor_bound) / double(frames) : 0.0);
   j["mean_scene_quality"] = or_null(m.mean_scene_quality);
   j["impostor_renders"] = or_null(m.impostor_renders);

@@ -141,9 +141,9 @@ TEST(BenchCli, ShortImpostorRunWritesTheWholeReport) {
   fs::remove_all(dir);
 }
 
-// floor_bound_fraction counts the frames whose draws alone overran the budget: none at a loose
+// floor_bound_fraction counts the frames whose draws alone exceed the budget: none at a loose
 // target; nearly all when every tree is critical (true geometry) and the budget is 1 ms.
-TEST(BenchCli, FloorBoundFractionCountsFramesWithNoFreeTime) {
+TEST(BenchCli, FloorBoundFractionCountsFramesWhoseDrawsExceedTheBudget) {
   namespace fs = std::filesystem;
   const fs::path dir =
       fs::temp_directory_path() / ("canopy-bench-floor-" + std::to_string(getpid()));
