@@ -183,7 +183,7 @@ int run(const Options& o) {
   long long steady_frames = 0;
   double excluded_ms = 0, last_frame_ms = 0;  // time spent on references/saving: off the clock
   long long frames = 0, timed_frames = 0;
-  long long floor_bound = 0;  // frames planned with no free time (see floor_bound_fraction)
+  long long floor_bound = 0;  // frames whose planned draws exceed the budget (floor_bound_fraction)
   size_t true_objects = 0, impostor_objects = 0;
   double sum_terrain = 0, sum_true = 0, sum_quads = 0, sum_tris = 0, sum_plan = 0, sum_bake = 0,
          sum_draw = 0, sum_bakes = 0, sum_critical = 0, sum_clusters = 0;
