@@ -362,6 +362,7 @@ int run(const Options& o) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  app::keep_large_allocations();
   Options o;
   const int rc = parse(argc, argv, o);
   if (rc != 0) return rc < 0 ? 0 : rc;

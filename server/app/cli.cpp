@@ -1,11 +1,18 @@
 #include "cli.hpp"
 
+#include <malloc.h>
+
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
 #include <type_traits>
 
 namespace canopy::app {
+
+void keep_large_allocations() {
+  mallopt(M_MMAP_THRESHOLD, 64 << 20);
+  mallopt(M_TRIM_THRESHOLD, 256 << 20);
+}
 
 bool Args::parse(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {

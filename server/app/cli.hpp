@@ -17,6 +17,13 @@ inline constexpr int kExitFailure = 1;
 inline constexpr int kExitUsage = 2;
 inline constexpr int kExitIo = 3;
 
+// Keeps freed large blocks in the process's heap (glibc: mmap and trim thresholds raised to
+// 64 and 256 MiB) instead of handing them back to the kernel on every free. A rendered frame
+// allocates and frees several MiB (llvmpipe's binning, images), and with glibc's default
+// threshold each frame paid page faults for all of it: thesis-23k-160 ran at half its frame
+// rate until some large block had raised glibc's dynamic threshold. Call first in main().
+void keep_large_allocations();
+
 class Args {
  public:
   // `valued`: flags that take a value; `flags`: booleans.

@@ -143,6 +143,7 @@ void install_signals() {
 }  // namespace
 
 int main(int argc, char** argv) {
+  app::keep_large_allocations();
   stream::ServerConfig cfg;
   const int rc = parse(argc, argv, cfg);
   if (rc != 0) return rc < 0 ? 0 : rc;
