@@ -1,4 +1,5 @@
-// canopy::app::Args — strict command-line parsing shared by the executables.
+// canopy::app::Args — strict command-line parsing shared by the executables, and
+// keep_large_allocations(), the allocator setting their main() makes first.
 // Every flag is --name VALUE (or --name=VALUE) or a boolean --name; numbers are parsed whole
 // ("12x" is an error); unknown flags are errors. Errors are one line for stderr; the caller
 // exits with kExitUsage (2). Single-threaded, used in main() only.
