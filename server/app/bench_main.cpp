@@ -39,8 +39,9 @@ Drives a camera path over the scene offscreen (headless EGL) and writes a JSON r
   --planner NAME          gremm (default), threshold (Schaufler 1995), roundrobin
   --reference-every N     every Nth frame also drawn as true geometry and compared (PSNR)
   --frames DIR            save frames (and reference/diff images) as PNG into DIR
-  --frame-log FILE.csv    one CSV row per frame: time, plan/bake/draw parts, bakes, trees
-                          (for finding slow frames; the parts are exact only where timed=1)
+  --frame-log FILE.csv    one CSV row per frame: time, plan/bake/draw parts, bakes, trees,
+                          and the plan's budget, carry and estimates (for finding slow
+                          frames; the measured parts are exact only where timed=1)
   --gl auto|device|surfaceless   EGL platform (default auto)
   --quiet                 no progress line
   --help                  this text
@@ -156,7 +157,8 @@ int run(const Options& o) {
     frame_log.open(o.frame_log);
     if (!frame_log) return frame_log_error();
     frame_log << "frame,t_s,frame_ms,timed,plan_ms,bake_ms,bakes,true_ms,quads_ms,draw_ms,"
-                 "critical,true_trees,impostors,scene_quality,triangles\n";
+                 "critical,true_trees,impostors,scene_quality,triangles,budget_ms,carry_in_ms,"
+                 "free_ms,est_draw_ms,est_bake_ms,planned_ms,spare_true\n";
   }
 
   gl::ContextOptions copts;
@@ -251,12 +253,22 @@ int run(const Options& o) {
       ++steady_frames;
     }
     if (frame_log.is_open()) {
-      char row[256];
+      // The plan's side (empty in true mode): what it allotted and expected, against the
+      // measured parts before it, so a slow frame shows whether the estimates or the floors
+      // were off.
+      const impostor::FramePlan* plan =
+          o.mode == engine::Mode::Impostor ? &view.planner().last_plan() : nullptr;
+      const impostor::FramePlan none{};
+      const impostor::FramePlan& p = plan ? *plan : none;
+      char row[384];
       std::snprintf(row, sizeof row,
-                    "%lld,%.4f,%.3f,%d,%.3f,%.3f,%u,%.3f,%.3f,%.3f,%u,%u,%u,%.4f,%zu\n", frames - 1,
-                    t_s, last_frame_ms, s.timed ? 1 : 0, s.plan_ms, s.bake_ms, s.bakes, s.true_ms,
-                    s.quads_ms, s.draw_ms, s.critical, s.true_draws, s.impostors,
-                    double(s.scene_quality), s.triangles);
+                    "%lld,%.4f,%.3f,%d,%.3f,%.3f,%u,%.3f,%.3f,%.3f,%u,%u,%u,%.4f,%zu,"
+                    "%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%u\n",
+                    frames - 1, t_s, last_frame_ms, s.timed ? 1 : 0, s.plan_ms, s.bake_ms,
+                    s.bakes, s.true_ms, s.quads_ms, s.draw_ms, s.critical, s.true_draws,
+                    s.impostors, double(s.scene_quality), s.triangles, double(p.budget_ms),
+                    double(p.carry_in_ms), double(p.free_ms), double(p.est_draw_ms),
+                    double(p.est_bake_ms), double(p.planned_ms), p.spare_true);
       frame_log << row;
     }
     if (tty && frames % 5 == 0)

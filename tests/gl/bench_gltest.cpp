@@ -72,7 +72,7 @@ TEST(BenchCli, ShortImpostorRunWritesTheWholeReport) {
                      "--duration 2 --width 96 --height 64 --reference-every 5 --quiet --report " +
                      report.string() + " --frame-log " + log.string());
   ASSERT_EQ(r.code, 0) << r.output;
-  {  // one row per frame, numbered, each with the header's 15 columns and a positive time
+  {  // one row per frame, numbered, each with the header's 22 columns and a positive time
     std::ifstream lf(log);
     std::string line;
     ASSERT_TRUE(std::getline(lf, line));
@@ -82,11 +82,13 @@ TEST(BenchCli, ShortImpostorRunWritesTheWholeReport) {
       std::vector<std::string> cols;
       std::stringstream ss(line);
       for (std::string c; std::getline(ss, c, ',');) cols.push_back(c);
-      ASSERT_EQ(cols.size(), 15u) << line;
+      ASSERT_EQ(cols.size(), 22u) << line;
       EXPECT_EQ(std::stoi(cols[0]), rows);
       EXPECT_NEAR(std::stod(cols[1]), 0.1 * rows, 1e-6) << "--fixed-dt 0.1";
       EXPECT_GT(std::stod(cols[2]), 0.0);
       bakes += std::stoi(cols[6]);
+      EXPECT_NEAR(std::stod(cols[15]), 50.0, 1e-3) << "budget of the default 20 FPS target";
+      EXPECT_GT(std::stod(cols[20]), 0.0) << "planned time: the trees' draws at least";
       ++rows;
     }
     EXPECT_EQ(rows, 20);
