@@ -213,7 +213,7 @@ int run(const Options& o) {
     }
     if (o.mode == engine::Mode::Impostor) {
       const impostor::FramePlan& plan = view.planner().last_plan();
-      floor_bound += plan.free_ms - plan.carry_in_ms < 0.0f;  // the budget alone, no carry
+      floor_bound += plan.floor_bound;
     }
     sum_bakes += s.bakes;
     sum_critical += s.critical;
@@ -330,10 +330,7 @@ int run(const Options& o) {
   j["failures"] = or_null(m.failures);
   j["failure_rate"] = or_null(m.failure_rate);
   j["pops"] = or_null(m.pops);
-  // The share of frames whose draws (critical trees, impostors, fallbacks) and the planner's
-  // own time, as planned, exceed the frame budget itself (time carried from late frames
-  // aside): there the frame time is set by those floors and the never-starve bakes, not by
-  // the budget, so the target is out of the planner's reach.
+  // The share of frames whose draws and planning alone exceed the budget (FramePlan::floor_bound).
   j["floor_bound_fraction"] = or_null(frames ? double(floor_bound) / double(frames) : 0.0);
   j["mean_scene_quality"] = or_null(m.mean_scene_quality);
   j["impostor_renders"] = or_null(m.impostor_renders);

@@ -373,6 +373,7 @@ FrameStats Engine::render(View& view, const FrameRequest& req, const gl::Framebu
     s.plan_ms = std::max(0.0, plan_total - s.bake_ms);
     s.bakes = uint32_t(plan.bakes.size());
     s.critical = plan.critical;
+    s.floor_bound = plan.floor_bound;
     s.scene_quality = plan.scene_quality;
   }
 

@@ -702,6 +702,7 @@ const FramePlan& Planner::plan(const FrameInput& in, Device& dev) {
   const float analysis_ms = ms_since(t0);
   const float charged = cfg_.ignore_overhead ? 0.0f : analysis_ms + tail_ema_ms_;
   plan_.free_ms = budget + plan_.carry_in_ms - charged - draw_ms;
+  plan_.floor_bound = budget - charged - draw_ms < 0.0f;
 
   const auto t_tail = Clock::now();
   switch (cfg_.planner) {

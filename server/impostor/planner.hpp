@@ -117,6 +117,10 @@ struct FramePlan {
   float unbaked_draw_ms = 0.0f;      // estimated draw time of objects with no impostor (true)
   float planned_ms = 0.0f;           // charged overhead + est_draw + est_bake
   float carry_out_ms = 0.0f;         // unspent time saved for the next frame
+  // The draws as analysed (critical trees, impostors, fallbacks) and the charged overhead
+  // alone exceed the budget (carry aside): the frame time is set by those floors and the
+  // never-starve bakes, and the target is out of the planner's reach this frame.
+  bool floor_bound = false;
   float scene_quality = 1.0f;        // eq 5.7
   std::uint32_t critical = 0, impostors = 0, true_draws = 0, fallbacks = 0, forced_bakes = 0;
   std::uint32_t failed_bakes = 0;  // chosen but the cache had no room

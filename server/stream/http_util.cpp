@@ -173,6 +173,7 @@ void ServerMetrics::render_parts(const RenderParts& parts) {
   if (parts.bake_s) bake_.observe(*parts.bake_s);
   if (parts.draw_s) draw_.observe(*parts.draw_s);
   readback_.observe(parts.readback_s);
+  if (parts.floor_bound) ++floor_bound_;
 }
 
 void ServerMetrics::frame_dropped() {
@@ -236,6 +237,10 @@ std::string ServerMetrics::prometheus(int sessions, int capacity) const {
           latched_);
   counter(out, "canopy_protocol_errors_total", "Protocol errors detected (replied to or not).", protocol_errors_);
   counter(out, "canopy_frames_sent_total", "Binary frames written to sockets.", frames_sent_);
+  counter(out, "canopy_frames_floor_bound_total",
+          "Frames rendered whose planned draws alone exceeded the frame budget (the target "
+          "frame rate was out of reach there: critical trees and impostors fill the frame).",
+          floor_bound_);
   counter(out, "canopy_frames_dropped_total", "Frames replaced by a newer one before sending.", frames_dropped_);
   counter(out, "canopy_bytes_sent_total", "Binary frame bytes written.", bytes_sent_);
   counter(out, "canopy_impostor_cache_bytes", "Impostor cache bytes, all views.", cache_bytes_, "gauge");

@@ -79,6 +79,7 @@ class ServerMetrics {
     double plan_s = 0.0;
     std::optional<double> bake_s, draw_s;
     double readback_s = 0.0;
+    bool floor_bound = false;  // the plan's draws alone exceeded the budget
   };
   // Render thread, every frame rendered (sent or not). Empty parts are not observed.
   void render_parts(const RenderParts& parts);
@@ -98,7 +99,7 @@ class ServerMetrics {
   mutable std::mutex mu_;
   std::uint64_t frames_sent_ = 0, frames_dropped_ = 0, bytes_sent_ = 0;
   std::uint64_t sessions_total_ = 0, rejected_full_ = 0, rejected_auth_ = 0, protocol_errors_ = 0;
-  std::uint64_t timed_out_ = 0, nonfinite_ = 0, latched_ = 0;
+  std::uint64_t timed_out_ = 0, nonfinite_ = 0, latched_ = 0, floor_bound_ = 0;
   std::uint64_t cache_bytes_ = 0, cache_entries_ = 0, atlas_bytes_ = 0, budget_bytes_ = 0;
   Histogram frame_, render_, encode_, latency_;
   Histogram plan_, bake_, draw_, readback_;

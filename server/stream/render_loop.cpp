@@ -206,6 +206,7 @@ void RenderLoop::render_main() {
       parts.draw_s = st.draw_ms / 1000.0;
     }
     parts.readback_s = ms_between(tr, t1) / 1000.0;
+    parts.floor_bound = st.floor_bound;
     metrics_.render_parts(parts);
     vit->second.last_frame_ms = float(job.render_ms);
     const impostor::MetricsReport m = vit->second.view.metrics();

@@ -66,10 +66,12 @@ TEST_F(ServerTest, HealthzAndMetricsRespond) {
   auto m = itest::http_request(port(), "GET", "/metrics");
   ASSERT_EQ(m.status, 200);
   EXPECT_TRUE(m.has_header("content-type: text/plain"));
-  for (const char* name : {"canopy_sessions ", "canopy_frames_sent_total ", "canopy_frames_dropped_total ",
-                           "canopy_frame_seconds_bucket", "canopy_render_seconds_count", "canopy_encode_seconds_sum",
-                           "canopy_bytes_sent_total ", "canopy_impostor_cache_bytes ", "canopy_impostor_cache_entries ",
-                           "canopy_impostor_texture_bytes ", "canopy_impostor_budget_bytes "})
+  for (const char* name :
+       {"canopy_sessions ", "canopy_frames_sent_total ", "canopy_frames_dropped_total ",
+        "canopy_frame_seconds_bucket", "canopy_render_seconds_count", "canopy_encode_seconds_sum",
+        "canopy_bytes_sent_total ", "canopy_impostor_cache_bytes ",
+        "canopy_impostor_cache_entries ", "canopy_impostor_texture_bytes ",
+        "canopy_impostor_budget_bytes ", "canopy_frames_floor_bound_total "})
     EXPECT_NE(m.body.find(name), std::string::npos) << name;
 }
 

@@ -296,6 +296,33 @@ TEST(ImpostorPlanner, NoForcedBakeWhenEveryImpostorIsGood) {
   }
 }
 
+TEST(ImpostorPlanner, FloorBoundWhenTheDrawsAloneExceedTheBudget) {
+  Config c = quiet_config();
+  c.initial_true_ms = 0.5f;  // ten trees with no impostor: 5 ms of fallback draws
+  const auto objs = row_of_ten();
+  {
+    RecordingDevice dev;
+    Planner planner(c);
+    EXPECT_FALSE(planner.plan(input(camera_at({0, 0, 0}), objs, 8.0f), dev).floor_bound);
+  }
+  RecordingDevice dev;
+  Planner planner(c);
+  const FramePlan& p1 = planner.plan(input(camera_at({0, 0, 0}), objs, 4.0f), dev);
+  EXPECT_TRUE(p1.floor_bound) << "5 ms of draws in a 4 ms budget";
+  EXPECT_LT(p1.free_ms, 0.0f);
+  ASSERT_EQ(p1.bakes.size(), 1u) << "the never-starve bake";
+  // The frame came in at 1 ms: 2 ms are carried (half a budget at most), so there is free time,
+  // but nine fallbacks (4.5 ms) still exceed the budget itself: floor-bound all the same.
+  FrameInput in = input(camera_at({0, 0, 0}), objs, 4.0f, 16.0);
+  in.last_frame_ms = 1.0f;
+  const FramePlan& p2 = planner.plan(in, dev);
+  EXPECT_NEAR(p2.carry_in_ms, 2.0f, 1e-5f);
+  // The draws as analysed, before this frame's bake: budget + carry - free (no overhead charged).
+  EXPECT_NEAR(p2.budget_ms + p2.carry_in_ms - p2.free_ms, 9 * 0.5f + 0.002f, 1e-4f);
+  EXPECT_GT(p2.free_ms, 0.0f);
+  EXPECT_TRUE(p2.floor_bound);
+}
+
 TEST(ImpostorPlanner, ZeroBudgetStillBakesOnePerFrame) {
   RecordingDevice dev;
   Planner planner(quiet_config());

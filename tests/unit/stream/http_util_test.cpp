@@ -117,13 +117,15 @@ TEST(ServerMetrics, RenderPartsObserveOnlyWhatIsKnown) {
   ServerMetrics::RenderParts untimed;
   untimed.plan_s = 0.002;
   untimed.readback_s = 0.0005;
+  untimed.floor_bound = true;
   m.render_parts(timed);
   m.render_parts(untimed);
   const std::string t = m.prometheus(1, 8);
   for (const char* line :
        {"canopy_render_plan_seconds_count 2\n", "canopy_render_readback_seconds_count 2\n",
-        "canopy_render_bake_seconds_count 1\n", "canopy_render_draw_seconds_count 1\n",
-        "canopy_render_draw_seconds_sum 0.03", "canopy_render_plan_seconds_sum 0.003"})
+        "canopy_frames_floor_bound_total 1\n", "canopy_render_bake_seconds_count 1\n",
+        "canopy_render_draw_seconds_count 1\n", "canopy_render_draw_seconds_sum 0.03",
+        "canopy_render_plan_seconds_sum 0.003"})
     EXPECT_TRUE(has(t, line)) << line;
 }
 
