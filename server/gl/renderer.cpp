@@ -338,6 +338,7 @@ void ForestRenderer::draw_trees(std::span<const TreeBatch> batches) {
     }
     part.first_instance = GLuint(staging_.size());
     cut_.clear();
+    cut_planes_.clear();
     for (const InstanceGPU& in : b.instances) {
       const std::array<glm::vec4, 6> mp = model_planes(planes, in);
       bool outside = false, inside = true;
@@ -350,6 +351,7 @@ void ForestRenderer::draw_trees(std::span<const TreeBatch> batches) {
         staging_.push_back(in);
       } else {
         cut_.push_back(in);
+        cut_planes_.push_back(mp);
       }
     }
     part.whole = GLsizei(staging_.size() - part.first_instance);
@@ -374,7 +376,7 @@ void ForestRenderer::draw_trees(std::span<const TreeBatch> batches) {
       for (size_t k = 0; k < cut_.size(); ++k) {
         const auto instance = GLuint(staging_.size() + k);
         add_runs(prim == 0 ? b.mesh->wood_chunks() : b.mesh->leaf_chunks(),
-                 model_planes(planes, cut_[k]), instance, begin);
+                 cut_planes_[k], instance, begin);
       }
       (prim == 0 ? part.wood_first : part.leaf_first) = begin;
       (prim == 0 ? part.wood_runs : part.leaf_runs) = GLsizei(commands_.size() - begin);

@@ -25,6 +25,7 @@
 
 #include <epoxy/gl.h>
 
+#include <array>
 #include <cstdint>
 #include <glm/glm.hpp>
 #include <span>
@@ -155,7 +156,8 @@ class ForestRenderer {
   };
   std::vector<IndirectCommand> commands_;
   std::vector<Part> parts_;
-  std::vector<InstanceGPU> cut_;
+  std::vector<InstanceGPU> cut_;  // a batch's instances the view cuts through
+  std::vector<std::array<glm::vec4, 6>> cut_planes_;  // ... and the clip planes in their model space
   GLuint command_buf_ = 0;
   size_t command_cap_ = 0;
   bool chunk_culling_ = true;
