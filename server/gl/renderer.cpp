@@ -200,7 +200,6 @@ ForestRenderer::~ForestRenderer() {
   if (tree_prog_) glDeleteProgram(tree_prog_);
   if (terrain_prog_) glDeleteProgram(terrain_prog_);
   if (instance_buf_) glDeleteBuffers(1, &instance_buf_);
-  if (command_buf_) glDeleteBuffers(1, &command_buf_);
 }
 
 bool ForestRenderer::init(std::string& error) {
@@ -309,26 +308,14 @@ float box_min(const glm::vec4& p, glm::vec3 lo, glm::vec3 hi) {
 
 }  // namespace
 
-// Replaces the buffer's contents with `data`, growing it (twice the size) when it is too small.
-template <class T>
-void ForestRenderer::upload(GLuint& buffer, size_t& capacity, const std::vector<T>& data) {
-  if (data.size() > capacity) {
-    if (buffer) glDeleteBuffers(1, &buffer);
-    capacity = data.size() * 2;
-    glCreateBuffers(1, &buffer);
-    glNamedBufferStorage(buffer, GLsizeiptr(capacity * sizeof(T)), nullptr, GL_DYNAMIC_STORAGE_BIT);
-  }
-  glNamedBufferSubData(buffer, 0, GLsizeiptr(data.size() * sizeof(T)), data.data());
-}
-
 void ForestRenderer::draw_trees(std::span<const TreeBatch> batches) {
   // Each batch's instances are sorted into those wholly inside the view volume (one instanced
   // draw per primitive, as before) and those it cuts through: these are drawn chunk by chunk
-  // (one indirect command per run of contiguous chunks not wholly outside), so a tree beside or
+  // (one draw per run of contiguous chunks not wholly outside), so a tree beside or
   // around the camera costs only its chunks in view. Instances wholly outside are skipped.
   const std::array<glm::vec4, 6> planes = clip_planes(view_proj_);
   staging_.clear();
-  commands_.clear();
+  runs_.clear();
   parts_.clear();
   for (const TreeBatch& b : batches) {
     Part part;
@@ -362,34 +349,38 @@ void ForestRenderer::draw_trees(std::span<const TreeBatch> batches) {
         bool out = false;
         for (const glm::vec4& p : mp) out = out || box_max(p, c.lo, c.hi) < 0.0f;
         if (out) continue;
-        if (commands_.size() > begin && commands_.back().base_instance == instance &&
-            commands_.back().first + commands_.back().count == c.first) {
-          commands_.back().count += c.count;  // the next chunk in the buffer: one run
+        if (runs_.size() > begin && runs_.back().instance == instance &&
+            runs_.back().first + runs_.back().count == c.first) {
+          runs_.back().count += c.count;  // the next chunk in the buffer: one run
         } else {
-          commands_.push_back({c.count, 1, c.first, 0, instance});
+          runs_.push_back({c.first, c.count, instance});
         }
         triangles_ += c.count / 3;
       }
     };
     for (int prim = 0; prim < 2; ++prim) {
-      const size_t begin = commands_.size();
+      const size_t begin = runs_.size();
       for (size_t k = 0; k < cut_.size(); ++k) {
         const auto instance = GLuint(staging_.size() + k);
         add_runs(prim == 0 ? b.mesh->wood_chunks() : b.mesh->leaf_chunks(),
                  cut_planes_[k], instance, begin);
       }
       (prim == 0 ? part.wood_first : part.leaf_first) = begin;
-      (prim == 0 ? part.wood_runs : part.leaf_runs) = GLsizei(commands_.size() - begin);
+      (prim == 0 ? part.wood_runs : part.leaf_runs) = GLsizei(runs_.size() - begin);
     }
     staging_.insert(staging_.end(), cut_.begin(), cut_.end());
     parts_.push_back(part);
   }
   if (staging_.empty()) return;
-  upload(instance_buf_, instance_cap_, staging_);
-  if (!commands_.empty()) {
-    upload(command_buf_, command_cap_, commands_);
-    glBindBuffer(GL_DRAW_INDIRECT_BUFFER, command_buf_);
+  if (staging_.size() > instance_cap_) {
+    if (instance_buf_) glDeleteBuffers(1, &instance_buf_);
+    instance_cap_ = staging_.size() * 2;
+    glCreateBuffers(1, &instance_buf_);
+    glNamedBufferStorage(instance_buf_, GLsizeiptr(instance_cap_ * sizeof(InstanceGPU)), nullptr,
+                         GL_DYNAMIC_STORAGE_BIT);
   }
+  glNamedBufferSubData(instance_buf_, 0, GLsizeiptr(staging_.size() * sizeof(InstanceGPU)),
+                       staging_.data());
   glUseProgram(tree_prog_);
   glUniformMatrix4fv(glGetUniformLocation(tree_prog_, "u_view_proj"), 1, GL_FALSE,
                      glm::value_ptr(view_proj_));
@@ -421,13 +412,19 @@ void ForestRenderer::draw_trees(std::span<const TreeBatch> batches) {
       const GLsizei runs = leaves ? part.leaf_runs : part.wood_runs;
       if (runs > 0) {
         const size_t first = leaves ? part.leaf_first : part.wood_first;
-        glMultiDrawElementsIndirect(GL_TRIANGLES, GL_UNSIGNED_INT,
-                                    reinterpret_cast<const void*>(first * sizeof(IndirectCommand)),
-                                    runs, 0);
+        // One draw per run, not glMultiDrawElementsIndirect: Mesa 22.3's indirect path made
+        // LeakSanitizer's exit-time scan crash in about half the runs of a GL test (7 of 16,
+        // none of 16 without it or with these draws), and llvmpipe splits a multi-draw into
+        // single draws all the same.
+        for (GLsizei r = 0; r < runs; ++r) {
+          const Run& c = runs_[first + size_t(r)];
+          glDrawElementsInstancedBaseInstance(
+              GL_TRIANGLES, GLsizei(c.count), GL_UNSIGNED_INT,
+              reinterpret_cast<const void*>(size_t(c.first) * sizeof(uint32_t)), 1, c.instance);
+        }
       }
     }
   }
-  if (!commands_.empty()) glBindBuffer(GL_DRAW_INDIRECT_BUFFER, 0);
   glBindVertexArray(0);
 }
 

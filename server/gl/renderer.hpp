@@ -121,7 +121,7 @@ class ForestRenderer {
   bool render_ground_shadow(GpuTerrain& terrain, glm::vec2 size, std::span<const TreeBatch> batches,
                             int texels, std::string& error);
   // Uploads all batches' instances once, then two draws (wood, leaves) per batch for the
-  // instances wholly inside the view volume, and for those it cuts through one multi-draw of
+  // instances wholly inside the view volume, and for those it cuts through one draw per run of
   // their chunks not wholly outside it (GpuMesh::wood_chunks); instances wholly outside are
   // skipped. triangles_drawn() counts what was submitted.
   void draw_trees(std::span<const TreeBatch> batches);
@@ -145,24 +145,20 @@ class ForestRenderer {
   TreeShading shading_;
   std::vector<InstanceGPU> staging_;
   // draw_trees' per-frame lists (kept: no per-frame allocation).
-  struct IndirectCommand {  // GL's DrawElementsIndirectCommand
-    GLuint count, instance_count, first, base_vertex, base_instance;
+  struct Run {  // contiguous chunks of one cut instance: indices [first, first + count)
+    GLuint first, count, instance;
   };
-  struct Part {  // one batch's share of staging_ and commands_
+  struct Part {  // one batch's share of staging_ and runs_
     GLuint first_instance = 0;
     GLsizei whole = 0;  // instances wholly in view, drawn instanced from first_instance
     size_t wood_first = 0, leaf_first = 0;
     GLsizei wood_runs = 0, leaf_runs = 0;
   };
-  std::vector<IndirectCommand> commands_;
+  std::vector<Run> runs_;
   std::vector<Part> parts_;
   std::vector<InstanceGPU> cut_;  // a batch's instances the view cuts through
   std::vector<std::array<glm::vec4, 6>> cut_planes_;  // ... and the clip planes in their model space
-  GLuint command_buf_ = 0;
-  size_t command_cap_ = 0;
   bool chunk_culling_ = true;
-  template <class T>
-  static void upload(GLuint& buffer, size_t& capacity, const std::vector<T>& data);
 };
 
 }  // namespace canopy::gl
