@@ -315,12 +315,11 @@ void Engine::draw_planned(View& view, const std::vector<uint32_t>& visible, cons
       if (inst.empty()) continue;
       const gl::TreeBatch batch{&gpu_->mesh(m, lod), inst};
       const double t0 = now_ms();
-      const size_t tris0 = renderer_.triangles_drawn();
       timer.begin({kTrue, m, uint32_t(lod), uint32_t(inst.size())});
       renderer_.draw_trees(std::span<const gl::TreeBatch>(&batch, 1));
       timer.end();
       s.true_ms += now_ms() - t0;
-      s.triangles += renderer_.triangles_drawn() - tris0;  // without the chunks out of view
+      s.triangles += gpu_->mesh(m, lod).triangles() * inst.size();
       s.true_draws += uint32_t(inst.size());
     }
   }

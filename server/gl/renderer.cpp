@@ -1,8 +1,5 @@
 #include "renderer.hpp"
 
-#include <algorithm>
-#include <array>
-#include <glm/geometric.hpp>
 #include <glm/gtc/type_ptr.hpp>
 #include <utility>
 #include <vector>
@@ -272,105 +269,10 @@ void ForestRenderer::draw_terrain(const GpuTerrain& terrain, std::span<const std
                       GLsizei(tile_count_.size()));
 }
 
-namespace {
-
-// Planes of view_proj's clip volume (Gribb and Hartmann): inside where dot(plane, (p, 1)) >= 0.
-// Not normalised: only signs are used (an orthographic top view has a zero near/far normal).
-std::array<glm::vec4, 6> clip_planes(const glm::mat4& m) {
-  const auto row = [&](int r) { return glm::vec4(m[0][r], m[1][r], m[2][r], m[3][r]); };
-  const glm::vec4 r0 = row(0), r1 = row(1), r2 = row(2), r3 = row(3);
-  return {r3 + r0, r3 - r0, r3 + r1, r3 - r1, r3 + r2, r3 - r2};
-}
-
-// The clip planes in one instance's model space (the inverse of the vertex shader's transform):
-// world = t + scale * R(yaw) * m, so n.world + d = (scale * R^T n).m + (n.t + d).
-std::array<glm::vec4, 6> model_planes(const std::array<glm::vec4, 6>& world,
-                                      const InstanceGPU& in) {
-  std::array<glm::vec4, 6> out;
-  for (size_t i = 0; i < world.size(); ++i) {
-    const glm::vec4 p = world[i];
-    const glm::vec3 rt(in.cos_yaw * p.x - in.sin_yaw * p.z, p.y,
-                       in.sin_yaw * p.x + in.cos_yaw * p.z);
-    out[i] = glm::vec4(in.scale * rt, p.x * in.x + p.y * in.y + p.z * in.z + p.w);
-  }
-  return out;
-}
-
-// Largest and smallest value of the plane over the box.
-float box_max(const glm::vec4& p, glm::vec3 lo, glm::vec3 hi) {
-  const glm::vec3 c = 0.5f * (lo + hi), e = 0.5f * (hi - lo);
-  return glm::dot(glm::vec3(p), c) + glm::dot(glm::abs(glm::vec3(p)), e) + p.w;
-}
-float box_min(const glm::vec4& p, glm::vec3 lo, glm::vec3 hi) {
-  const glm::vec3 c = 0.5f * (lo + hi), e = 0.5f * (hi - lo);
-  return glm::dot(glm::vec3(p), c) - glm::dot(glm::abs(glm::vec3(p)), e) + p.w;
-}
-
-}  // namespace
-
 void ForestRenderer::draw_trees(std::span<const TreeBatch> batches) {
-  // Each batch's instances are sorted into those wholly inside the view volume (one instanced
-  // draw per primitive, as before) and those it cuts through: these are drawn chunk by chunk
-  // (one draw per run of contiguous chunks not wholly outside), so a tree beside or
-  // around the camera costs only its chunks in view. Instances wholly outside are skipped.
-  const std::array<glm::vec4, 6> planes = clip_planes(view_proj_);
   staging_.clear();
-  runs_.clear();
-  parts_.clear();
-  for (const TreeBatch& b : batches) {
-    Part part;
-    if (!b.mesh || b.instances.empty()) {
-      parts_.push_back(part);
-      continue;
-    }
-    part.first_instance = GLuint(staging_.size());
-    cut_.clear();
-    cut_planes_.clear();
-    for (const InstanceGPU& in : b.instances) {
-      const std::array<glm::vec4, 6> mp = model_planes(planes, in);
-      bool outside = false, inside = true;
-      for (const glm::vec4& p : mp) {
-        outside = outside || box_max(p, b.mesh->box_lo(), b.mesh->box_hi()) < 0.0f;
-        inside = inside && box_min(p, b.mesh->box_lo(), b.mesh->box_hi()) >= 0.0f;
-      }
-      if (outside) continue;
-      if (inside || !chunk_culling_) {
-        staging_.push_back(in);
-      } else {
-        cut_.push_back(in);
-        cut_planes_.push_back(mp);
-      }
-    }
-    part.whole = GLsizei(staging_.size() - part.first_instance);
-    triangles_ += b.mesh->triangles() * size_t(part.whole);
-    const auto add_runs = [&](std::span<const MeshChunk> chunks, const std::array<glm::vec4, 6>& mp,
-                              GLuint instance, size_t begin) {
-      for (const MeshChunk& c : chunks) {
-        bool out = false;
-        for (const glm::vec4& p : mp) out = out || box_max(p, c.lo, c.hi) < 0.0f;
-        if (out) continue;
-        if (runs_.size() > begin && runs_.back().instance == instance &&
-            runs_.back().first + runs_.back().count == c.first) {
-          runs_.back().count += c.count;  // the next chunk in the buffer: one run
-        } else {
-          runs_.push_back({c.first, c.count, instance});
-        }
-        triangles_ += c.count / 3;
-      }
-    };
-    for (int prim = 0; prim < 2; ++prim) {
-      const size_t begin = runs_.size();
-      for (size_t k = 0; k < cut_.size(); ++k) {
-        const auto instance = GLuint(staging_.size() + k);
-        add_runs(prim == 0 ? b.mesh->wood_chunks() : b.mesh->leaf_chunks(),
-                 cut_planes_[k], instance, begin);
-      }
-      (prim == 0 ? part.wood_first : part.leaf_first) = begin;
-      (prim == 0 ? part.wood_runs : part.leaf_runs) = GLsizei(runs_.size() - begin);
-    }
-    staging_.insert(staging_.end(), cut_.begin(), cut_.end());
-    parts_.push_back(part);
-  }
+  for (const TreeBatch& b : batches)
+    staging_.insert(staging_.end(), b.instances.begin(), b.instances.end());
   if (staging_.empty()) return;
   if (staging_.size() > instance_cap_) {
     if (instance_buf_) glDeleteBuffers(1, &instance_buf_);
@@ -387,43 +289,26 @@ void ForestRenderer::draw_trees(std::span<const TreeBatch> batches) {
   const GLint u_albedo = glGetUniformLocation(tree_prog_, "u_albedo");
   const GLint u_leaves = glGetUniformLocation(tree_prog_, "u_leaves");
   const GLint u_height = glGetUniformLocation(tree_prog_, "u_height");
-  for (size_t i = 0; i < batches.size(); ++i) {
-    const TreeBatch& b = batches[i];
-    const Part& part = parts_[i];
-    if (!b.mesh || (part.whole == 0 && part.wood_runs == 0 && part.leaf_runs == 0)) continue;
+  GLuint base = 0;
+  for (const TreeBatch& b : batches) {
+    const auto n = GLsizei(b.instances.size());
+    if (n == 0 || !b.mesh) continue;
     b.mesh->bind_instances(instance_buf_);
     glBindVertexArray(b.mesh->vao());
     glUniform1f(u_height, b.mesh->height());
-    for (int prim = 0; prim < 2; ++prim) {
-      const bool leaves = prim == 1;
-      if (leaves) {
-        glDisable(GL_CULL_FACE);
-      } else {
-        glEnable(GL_CULL_FACE);
-      }
-      glUniform3fv(u_albedo, 1, glm::value_ptr(leaves ? shading_.leaves : shading_.wood));
-      glUniform1i(u_leaves, leaves ? 1 : 0);
-      if (part.whole > 0) {
-        glDrawElementsInstancedBaseInstance(
-            GL_TRIANGLES, leaves ? b.mesh->leaf_count() : b.mesh->wood_count(), GL_UNSIGNED_INT,
-            reinterpret_cast<const void*>(leaves ? b.mesh->leaf_offset_bytes() : 0), part.whole,
-            part.first_instance);
-      }
-      const GLsizei runs = leaves ? part.leaf_runs : part.wood_runs;
-      if (runs > 0) {
-        const size_t first = leaves ? part.leaf_first : part.wood_first;
-        // One draw per run, not glMultiDrawElementsIndirect: Mesa 22.3's indirect path made
-        // LeakSanitizer's exit-time scan crash in about half the runs of a GL test (7 of 16,
-        // none of 16 without it or with these draws), and llvmpipe splits a multi-draw into
-        // single draws all the same.
-        for (GLsizei r = 0; r < runs; ++r) {
-          const Run& c = runs_[first + size_t(r)];
-          glDrawElementsInstancedBaseInstance(
-              GL_TRIANGLES, GLsizei(c.count), GL_UNSIGNED_INT,
-              reinterpret_cast<const void*>(size_t(c.first) * sizeof(uint32_t)), 1, c.instance);
-        }
-      }
-    }
+    glEnable(GL_CULL_FACE);
+    glUniform3fv(u_albedo, 1, glm::value_ptr(shading_.wood));
+    glUniform1i(u_leaves, 0);
+    glDrawElementsInstancedBaseInstance(GL_TRIANGLES, b.mesh->wood_count(), GL_UNSIGNED_INT,
+                                        nullptr, n, base);
+    glDisable(GL_CULL_FACE);
+    glUniform3fv(u_albedo, 1, glm::value_ptr(shading_.leaves));
+    glUniform1i(u_leaves, 1);
+    glDrawElementsInstancedBaseInstance(GL_TRIANGLES, b.mesh->leaf_count(), GL_UNSIGNED_INT,
+                                        reinterpret_cast<const void*>(b.mesh->leaf_offset_bytes()),
+                                        n, base);
+    triangles_ += b.mesh->triangles() * size_t(n);
+    base += GLuint(n);
   }
   glBindVertexArray(0);
 }

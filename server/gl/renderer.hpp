@@ -1,12 +1,10 @@
 // canopy::gl::ForestRenderer — the thin GL layer that draws a planned frame.
 //
 // PURPOSE
-//   Draws trees as true geometry (instanced, per model LOD: wood + leaves; a tree the view volume
-//   cuts through, one beside or around the camera, only its mesh chunks not wholly outside it),
-//   the terrain when the scene asks for it, and impostor quads (see impostor_atlas.hpp), into a
-//   Framebuffer. One fixed light straight from above plus hemispheric ambient: both are invariant
-//   under rotation about +Y, so an impostor baked for one instance is correctly lit for every
-//   instance of its model.
+//   Draws trees as true geometry (instanced, per model LOD: wood + leaves), the terrain when the
+//   scene asks for it, and impostor quads (see impostor_atlas.hpp), into a Framebuffer. One fixed
+//   light straight from above plus hemispheric ambient: both are invariant under rotation about
+//   +Y, so an impostor baked for one instance is correctly lit for every instance of its model.
 // USAGE
 //   ForestRenderer r; if (!r.init(err)) ...;
 //   r.begin(fb, view, proj, eye);                  // clears to the sky colour
@@ -14,18 +12,17 @@
 //   r.draw_trees(batches);                         // opaque true geometry
 //   atlas.draw(quads, view_proj, eye);             // impostor quads, alpha-tested, front to back
 // DOES NOT
-//   Decide anything (which trees are true or impostored is the planner's job), or pick the trees
-//   and terrain tiles to draw (the caller culls; the terrain is cut into tiles at upload so
+//   Decide anything (which trees are true or impostored is the planner's job), cull (the
+//   caller picks the trees and the terrain tiles: the terrain is cut into tiles at upload so
 //   that the engine can skip those outside the view, because llvmpipe pays for every triangle
-//   submitted, visible or not; the chunks are the same idea within a tree), or read pixels back
-//   (readback.hpp). No state leaks between frames except GL bindings.
+//   submitted, visible or not), or read pixels back (readback.hpp). No state leaks between
+//   frames except GL bindings.
 // THREADING
 //   Render thread only (the thread owning the Context).
 #pragma once
 
 #include <epoxy/gl.h>
 
-#include <array>
 #include <cstdint>
 #include <glm/glm.hpp>
 #include <span>
@@ -120,13 +117,8 @@ class ForestRenderer {
   // draw_terrain then darkens the ground with. Static scene, fixed light: done once.
   bool render_ground_shadow(GpuTerrain& terrain, glm::vec2 size, std::span<const TreeBatch> batches,
                             int texels, std::string& error);
-  // Uploads all batches' instances once, then two draws (wood, leaves) per batch for the
-  // instances wholly inside the view volume, and for those it cuts through one draw per run of
-  // their chunks not wholly outside it (GpuMesh::wood_chunks); instances wholly outside are
-  // skipped. triangles_drawn() counts what was submitted.
+  // Uploads all batches' instances once, then two draws (wood, leaves) per batch.
   void draw_trees(std::span<const TreeBatch> batches);
-  // Off: every instance not wholly outside is drawn whole (for tests comparing the two).
-  void set_chunk_culling(bool on) { chunk_culling_ = on; }
   size_t triangles_drawn() const { return triangles_; }
   // Of those, terrain triangles (the tiles drawn).
   size_t terrain_triangles_drawn() const { return terrain_triangles_; }
@@ -144,21 +136,6 @@ class ForestRenderer {
   std::vector<const void*> tile_first_;
   TreeShading shading_;
   std::vector<InstanceGPU> staging_;
-  // draw_trees' per-frame lists (kept: no per-frame allocation).
-  struct Run {  // contiguous chunks of one cut instance: indices [first, first + count)
-    GLuint first, count, instance;
-  };
-  struct Part {  // one batch's share of staging_ and runs_
-    GLuint first_instance = 0;
-    GLsizei whole = 0;  // instances wholly in view, drawn instanced from first_instance
-    size_t wood_first = 0, leaf_first = 0;
-    GLsizei wood_runs = 0, leaf_runs = 0;
-  };
-  std::vector<Run> runs_;
-  std::vector<Part> parts_;
-  std::vector<InstanceGPU> cut_;  // a batch's instances the view cuts through
-  std::vector<std::array<glm::vec4, 6>> cut_planes_;  // ... and the clip planes in their model space
-  bool chunk_culling_ = true;
 };
 
 }  // namespace canopy::gl

@@ -3,7 +3,6 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <functional>
 #include <numeric>
@@ -195,114 +194,6 @@ struct BakeRig {
   treegen::Bounds b;
   const std::vector<glm::vec3>& hull;
 };
-
-TEST(MeshChunks, EveryTriangleLandsOnceInTheChunkOfItsCentroidsCell) {
-  // A soup of random triangles over a box, with one bad index and a partial last triangle.
-  std::vector<gl::VertexPN> v(300);
-  uint32_t seed = 7;
-  const auto rnd = [&] { return float((seed = seed * 1664525u + 1013904223u) >> 8) / 16777216.0f; };
-  for (gl::VertexPN& p : v)
-    p = {{rnd() * 4.0f - 2.0f, rnd() * 6.0f, rnd() * 4.0f - 2.0f}, {0, 1, 0}};
-  std::vector<uint32_t> idx;
-  for (int t = 0; t < 400; ++t)
-    for (int k = 0; k < 3; ++k) idx.push_back(uint32_t(rnd() * 299.99f));
-  idx[30] = 300;     // triangle 10 refers past the vertices: dropped
-  idx.push_back(1);  // a partial triangle: dropped
-  std::multiset<std::array<uint32_t, 3>> before;
-  for (size_t t = 0; t + 3 <= idx.size(); t += 3)
-    if (t != 30) before.insert({idx[t], idx[t + 1], idx[t + 2]});
-  const int grid = 4;
-  const std::vector<gl::MeshChunk> chunks = gl::chunk_triangles(v, idx, grid);
-  ASSERT_EQ(idx.size(), 399u * 3);
-  std::multiset<std::array<uint32_t, 3>> after;
-  for (size_t t = 0; t < idx.size(); t += 3) after.insert({idx[t], idx[t + 1], idx[t + 2]});
-  EXPECT_EQ(before, after) << "the same triangles, each with its own winding";
-  ASSERT_GT(chunks.size(), 20u);
-  ASSERT_LE(chunks.size(), size_t(grid * grid * grid));
-  uint32_t next = 0;
-  glm::vec3 lo(1e30f), hi(-1e30f);
-  for (const gl::VertexPN& p : v) {
-    lo = glm::min(lo, glm::vec3(p.position[0], p.position[1], p.position[2]));
-    hi = glm::max(hi, glm::vec3(p.position[0], p.position[1], p.position[2]));
-  }
-  std::set<std::array<int, 3>> cells;
-  for (const gl::MeshChunk& c : chunks) {
-    EXPECT_EQ(c.first, next) << "chunks tile the index array in order";
-    ASSERT_GT(c.count, 0u);
-    EXPECT_EQ(c.count % 3, 0u);
-    next = c.first + c.count;
-    std::set<std::array<int, 3>> cell_of_chunk;
-    for (uint32_t i = c.first; i < c.first + c.count; i += 3) {
-      glm::vec3 centroid(0.0f);
-      for (uint32_t k = 0; k < 3; ++k) {
-        const float* p = v[idx[i + k]].position;
-        const glm::vec3 q(p[0], p[1], p[2]);
-        EXPECT_TRUE(glm::all(glm::greaterThanEqual(q, c.lo)) &&
-                    glm::all(glm::lessThanEqual(q, c.hi)))
-            << "the chunk's box holds its vertices";
-        centroid += q / 3.0f;
-      }
-      const glm::vec3 cell = glm::clamp(glm::floor((centroid - lo) / (hi - lo) * float(grid)),
-                                        glm::vec3(0.0f), glm::vec3(float(grid - 1)));
-      cell_of_chunk.insert({int(cell.x), int(cell.y), int(cell.z)});
-    }
-    EXPECT_EQ(cell_of_chunk.size(), 1u) << "one cell per chunk";
-    EXPECT_TRUE(cells.insert(*cell_of_chunk.begin()).second) << "and one chunk per cell";
-  }
-  EXPECT_EQ(next, idx.size());
-
-  std::vector<uint32_t> none;
-  EXPECT_TRUE(gl::chunk_triangles(v, none, grid).empty());
-  std::vector<uint32_t> flat = {0, 0, 0, 1, 1, 1};  // degenerate: zero-extent box
-  const auto one = gl::chunk_triangles(std::span(v.data(), 2), flat, 0);  // grid clamped to 1
-  ASSERT_EQ(one.size(), 1u);
-  EXPECT_EQ(one[0].count, 6u);
-}
-
-// Trees the view cuts through are drawn chunk by chunk: fewer triangles, the same pixels as
-// drawing them whole (the chunks left out are wholly outside the view volume).
-TEST_F(RenderGL, TreesCutByTheViewDrawOnlyTheirChunksInViewAndTheSamePixels) {
-  BakeRig rig(*forest_);
-  std::string err;
-  ASSERT_TRUE(rig.init(err)) << err;
-  std::vector<gl::InstanceGPU> all;
-  for (uint32_t i = 0; i < forest_->instances().size(); ++i) all.push_back(rig.gpu.instance(i));
-  const gl::TreeBatch batch{&rig.gpu.mesh(0, 0), all};
-  const size_t whole = rig.gpu.mesh(0, 0).triangles() * all.size();
-  const int W = 160, H = 120;
-  gl::Framebuffer fb(W, H);
-  const auto draw = [&](const scene::Camera& cam, bool culling, image::Image& out) {
-    rig.renderer.set_chunk_culling(culling);
-    rig.renderer.begin(fb, cam.view(), cam.projection(float(W) / float(H), 0.1f, 500.0f));
-    rig.renderer.draw_trees(std::span<const gl::TreeBatch>(&batch, 1));
-    gl::Readback::read_now(fb, out);
-    return rig.renderer.triangles_drawn();
-  };
-  int cut_views = 0;
-  const glm::vec3 offsets[] = {
-      {1.0f, 0.5f, 1.5f}, {2.5f, -1.0f, 0.5f}, {0.2f, 2.0f, -0.3f}, {30.0f, 5.0f, 30.0f}};
-  for (const glm::vec3& offset : offsets) {
-    const scene::Camera cam = rig.camera_on(all[0], offset);
-    image::Image on, off;
-    const size_t tris_on = draw(cam, true, on), tris_off = draw(cam, false, off);
-    const image::Comparison c = image::compare(on, off);
-    EXPECT_EQ(c.max_abs, 0.0) << "offset " << offset.x << "," << offset.y << "," << offset.z;
-    EXPECT_GT(tris_on, 0u);
-    EXPECT_LE(tris_on, tris_off);
-    EXPECT_LE(tris_off, whole);
-    if (tris_on < tris_off) ++cut_views;
-    std::printf("offset (%.1f, %.1f, %.1f): %zu of %zu triangles drawn (%zu whole)\n",
-                double(offset.x), double(offset.y), double(offset.z), tris_on, tris_off, whole);
-  }
-  EXPECT_GE(cut_views, 3) << "the views from within or beside a crown leave chunks out";
-  // Looking away from every tree: nothing is drawn either way.
-  scene::Camera away = rig.camera_on(all[0], {0.0f, 60.0f, 0.0f});
-  away.pitch = 89.0f;  // straight up, from above the crowns
-  image::Image on, off;
-  EXPECT_EQ(draw(away, true, on), 0u);
-  EXPECT_EQ(draw(away, false, off), 0u);
-  rig.renderer.set_chunk_culling(true);
-}
 
 TEST_F(RenderGL, BakedImpostorMatchesTrueGeometryFromTheBakingViewpoint) {
   BakeRig rig(*forest_);
