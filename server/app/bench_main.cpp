@@ -211,10 +211,7 @@ int run(const Options& o) {
       sum_bake += s.bake_ms;
       sum_draw += s.draw_ms;
     }
-    if (o.mode == engine::Mode::Impostor) {
-      const impostor::FramePlan& plan = view.planner().last_plan();
-      floor_bound += plan.floor_bound;
-    }
+    floor_bound += s.floor_bound;
     sum_bakes += s.bakes;
     sum_critical += s.critical;
     sum_clusters += s.clusters;
@@ -256,10 +253,9 @@ int run(const Options& o) {
       // The plan's side (empty in true mode): what it allotted and expected, against the
       // measured parts before it, so a slow frame shows whether the estimates or the floors
       // were off.
-      const impostor::FramePlan* plan =
-          o.mode == engine::Mode::Impostor ? &view.planner().last_plan() : nullptr;
-      const impostor::FramePlan none{};
-      const impostor::FramePlan& p = plan ? *plan : none;
+      static const impostor::FramePlan kNoPlan{};
+      const impostor::FramePlan& p =
+          o.mode == engine::Mode::Impostor ? view.planner().last_plan() : kNoPlan;
       char row[384];
       std::snprintf(row, sizeof row,
                     "%lld,%.4f,%.3f,%d,%.3f,%.3f,%u,%.3f,%.3f,%.3f,%u,%u,%u,%.4f,%zu,"

@@ -6,8 +6,7 @@
 namespace canopy::gl {
 
 GpuMesh::GpuMesh(const PrimitiveArrays& wood, const PrimitiveArrays& leaves, float height)
-    : wood_count_(GLsizei(wood.index_count)),
-      leaf_count_(GLsizei(leaves.index_count)),
+    : wood_count_(GLsizei(wood.index_count)), leaf_count_(GLsizei(leaves.index_count)),
       height_(height > 0 ? height : 1) {
   std::vector<VertexPN> verts(wood.vertices, wood.vertices + wood.vertex_count);
   verts.insert(verts.end(), leaves.vertices, leaves.vertices + leaves.vertex_count);

@@ -271,8 +271,7 @@ void ForestRenderer::draw_terrain(const GpuTerrain& terrain, std::span<const std
 
 void ForestRenderer::draw_trees(std::span<const TreeBatch> batches) {
   staging_.clear();
-  for (const TreeBatch& b : batches)
-    staging_.insert(staging_.end(), b.instances.begin(), b.instances.end());
+  for (const TreeBatch& b : batches) staging_.insert(staging_.end(), b.instances.begin(), b.instances.end());
   if (staging_.empty()) return;
   if (staging_.size() > instance_cap_) {
     if (instance_buf_) glDeleteBuffers(1, &instance_buf_);
@@ -304,9 +303,9 @@ void ForestRenderer::draw_trees(std::span<const TreeBatch> batches) {
     glDisable(GL_CULL_FACE);
     glUniform3fv(u_albedo, 1, glm::value_ptr(shading_.leaves));
     glUniform1i(u_leaves, 1);
-    glDrawElementsInstancedBaseInstance(GL_TRIANGLES, b.mesh->leaf_count(), GL_UNSIGNED_INT,
-                                        reinterpret_cast<const void*>(b.mesh->leaf_offset_bytes()),
-                                        n, base);
+    glDrawElementsInstancedBaseInstance(
+        GL_TRIANGLES, b.mesh->leaf_count(), GL_UNSIGNED_INT,
+        reinterpret_cast<const void*>(b.mesh->leaf_offset_bytes()), n, base);
     triangles_ += b.mesh->triangles() * size_t(n);
     base += GLuint(n);
   }
