@@ -4,7 +4,8 @@
   ./canopy bench                 short standard set: thesis scenes, true vs impostored
   ./canopy bench --trade         target-FPS sweep on one scene: achieved FPS vs failure rate
                                  and PSNR, true rendering alongside (table + PNG plot)
-  ./canopy bench --planners      gremm vs threshold vs roundrobin on one scene
+  ./canopy bench --planners      gremm vs threshold vs roundrobin on one scene, then gremm
+                                 at each baseline's achieved frame rate
   ./canopy bench --thesis        the thesis's result tables (GREMM.md section 11) re-run
 
 Options: --duration S (impostored runs; true runs use min(S, 10)), --scene FILE, --out DIR
@@ -162,16 +163,34 @@ plot '%s.dat' using 2:3 with linespoints lw 2 pt 7 title 'failure rate', \\
 
 
 def planners(args):
+    """Side by side on one scene, then GREMM again at each baseline's achieved frame rate.
+
+    threshold has no budget and roundrobin a fixed refresh count, so their frame rate is
+    whatever their work costs; GREMM's follows its target. "At equal frame rate" therefore
+    means GREMM run with its target set to the rate a baseline achieved, in the same series.
+    """
     scene = args.scene or os.path.join(SCENES, "thesis-23k-160.json")
-    table = ["| planner | achieved FPS | failure rate (%) | pops | PSNR mean (dB) | PSNR 4x4 (dB) |"
-             " bakes |", "| --- | --- | --- | --- | --- | --- | --- |"]
-    for p in ("gremm", "threshold", "roundrobin"):
-        i = run(args, scene, "impostor", 20, args.duration, ["--planner", p])
+    table = ["| planner | target | achieved FPS | failure rate (%) | pops | PSNR mean (dB) |"
+             " PSNR 4x4 (dB) | scene quality | bakes |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    achieved = {}
+
+    def one(planner, target, label):
+        i = run(args, scene, "impostor", target, args.duration, ["--planner", planner])
         ref = i.get("reference") or {}
-        table.append("| %s | %.2f | %.2f | %d | %s | %s | %d |" % (
-            p, i["fps"]["mean"], 100 * i["failure_rate"], i["pops"], fmt(ref.get("psnr_db_mean")),
-            fmt(ref.get("psnr_box4_db_mean")), i["impostor_renders"]))
+        table.append("| %s | %g | %.2f | %.2f | %d | %s | %s | %.3f | %d |" % (
+            label, target, i["fps"]["mean"], 100 * i["failure_rate"], i["pops"],
+            fmt(ref.get("psnr_db_mean")), fmt(ref.get("psnr_box4_db_mean")),
+            i["mean_scene_quality"], i["impostor_renders"]))
         print(table[-1], flush=True)
+        return i["fps"]["mean"]
+
+    for p in ("gremm", "threshold", "roundrobin"):
+        achieved[p] = one(p, 20, p)
+    for p in ("threshold", "roundrobin"):
+        target = round(achieved[p], 1)
+        if target > 0:
+            one("gremm", target, "gremm at %s's rate" % p)
     print("\n".join(table))
 
 

@@ -72,7 +72,16 @@ void BM_PlanFrame(benchmark::State& state) {
   };
   for (int i = 0; i < kWarmup; ++i) step();  // warm the cache (one forced bake a frame at 100k)
   std::size_t bakes = 0;
+  const CacheStats before = planner.cache().stats();
   for (auto _ : state) bakes += step();
+  const CacheStats after = planner.cache().stats();
+  const auto searches =
+      static_cast<double>(after.hits + after.misses - before.hits - before.misses);
+  // The lookup's cost (thesis 8.4): best_fit() calls per frame, entries each one examined.
+  state.counters["searches/frame"] =
+      benchmark::Counter(searches, benchmark::Counter::kAvgIterations);
+  state.counters["examined/search"] =
+      searches > 0.0 ? static_cast<double>(after.examined - before.examined) / searches : 0.0;
   state.counters["bakes/frame"] =
       benchmark::Counter(static_cast<double>(bakes), benchmark::Counter::kAvgIterations);
   state.counters["cache_entries"] = static_cast<double>(planner.cache().size());
