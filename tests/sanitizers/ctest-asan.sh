@@ -14,14 +14,18 @@ export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1
 export LSAN_OPTIONS="suppressions=$PWD/tests/sanitizers/lsan.supp:print_suppressions=0"
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 log=build-asan/Testing/Temporary/LastTest.log
+failed_log=build-asan/Testing/Temporary/LastTestsFailed.log
+# A run that fails before any test ends must not be judged by an older run's logs.
+rm -f "$log" "$failed_log"
 
 ctest --preset asan -j2 --timeout 900 "$@" && exit 0
 mapfile -t crashed < <(python3 tests/sanitizers/lsan_tracer_crashes.py "$log")
-failed=$(grep -c . build-asan/Testing/Temporary/LastTestsFailed.log 2>/dev/null); failed=${failed:-0}
+failed=$(grep -c . "$failed_log" 2>/dev/null); failed=${failed:-0}
 if [ "${#crashed[@]}" -eq 0 ] || [ "${#crashed[@]}" -ne "$failed" ] ||
    [ "${#crashed[@]}" -gt "$MAX_RERUN" ]; then
-  echo "ctest-asan: $failed failed, ${#crashed[@]} of them only by LeakSanitizer's tracer crash:" \
-       "no rerun (only when every failure is that crash, at most $MAX_RERUN)"
+  echo "ctest-asan: ctest failed ($failed tests failed, ${#crashed[@]} of them only by" \
+       "LeakSanitizer's tracer crash): no rerun (only when every failure is that crash," \
+       "at most $MAX_RERUN)"
   exit 1
 fi
 # Exact names as one anchored regex; test names hold only [A-Za-z0-9_./] here, dots escaped.
