@@ -179,8 +179,9 @@ def planners(args):
         i = run(args, scene, "impostor", target, args.duration, ["--planner", planner])
         ref = i.get("reference") or {}
         # The baselines are given the same --target-fps, but it does not steer them.
+        shown_target = "%g" % target if planner == "gremm" else "-"
         table.append("| %s | %s | %.2f | %.2f | %d | %s | %s | %.3f | %d |" % (
-            label, "%g" % target if planner == "gremm" else "-", i["fps"]["mean"], 100 * i["failure_rate"], i["pops"],
+            label, shown_target, i["fps"]["mean"], 100 * i["failure_rate"], i["pops"],
             fmt(ref.get("psnr_db_mean")), fmt(ref.get("psnr_box4_db_mean")),
             i["mean_scene_quality"], i["impostor_renders"]))
         print(table[-1], flush=True)

@@ -56,7 +56,7 @@ def tracer_only_failures(text):
 
 def main():
     if len(sys.argv) != 2:
-        print(__doc__.strip().splitlines()[2], file=sys.stderr)
+        print("usage: lsan_tracer_crashes.py LASTTEST_LOG", file=sys.stderr)
         return 2
     try:
         with open(sys.argv[1], encoding="utf-8", errors="replace") as f:
