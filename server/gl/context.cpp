@@ -5,7 +5,13 @@
 
 #include <cstdio>
 #include <cstring>
+#include <string>
 #include <vector>
+
+#if defined(__SANITIZE_ADDRESS__)
+#include <dlfcn.h>
+#include <link.h>
+#endif
 
 namespace canopy::gl {
 namespace {
@@ -24,6 +30,26 @@ void GLAPIENTRY debug_callback(GLenum, GLenum type, GLuint, GLenum severity, GLs
   if (severity == GL_DEBUG_SEVERITY_NOTIFICATION) return;
   std::fprintf(stderr, "GL debug%s: %s\n", type == GL_DEBUG_TYPE_ERROR ? " ERROR" : "", message);
 }
+
+#if defined(__SANITIZE_ADDRESS__)
+// Address-sanitizer builds only: keep every library loaded now (the GL driver among them) mapped
+// until exit. eglTerminate unloads Mesa's driver, and the few blocks it still holds then have no
+// mapped referrer: LeakSanitizer reports them with stacks into unmapped code, which no
+// suppression can name without also hiding our own leaks. Pinned, they stay reachable from the
+// driver's globals, and anything the driver allocated is named for tests/sanitizers/lsan.supp.
+void pin_loaded_libraries() {
+  std::vector<std::string> names;
+  dl_iterate_phdr(
+      [](dl_phdr_info* info, size_t, void* out) {
+        if (info->dlpi_name && info->dlpi_name[0])
+          static_cast<std::vector<std::string>*>(out)->emplace_back(info->dlpi_name);
+        return 0;
+      },
+      &names);
+  // Outside the iteration, which holds the loader's lock. The handles stay open on purpose.
+  for (const std::string& n : names) dlopen(n.c_str(), RTLD_NOW | RTLD_NOLOAD | RTLD_NODELETE);
+}
+#endif
 
 // A hardware EGL device, or (allow_software) any device; EGL_NO_DISPLAY if none.
 EGLDisplay device_display(bool allow_software) {
@@ -144,6 +170,9 @@ Result<Context> Context::create(const ContextOptions& options) {
       eglTerminate(a.display);
       continue;
     }
+#if defined(__SANITIZE_ADDRESS__)
+    pin_loaded_libraries();
+#endif
     Context c;
     c.display_ = a.display;
     c.context_ = egl_ctx;

@@ -13,6 +13,8 @@
 //   EGL_PLATFORM_SURFACELESS_MESA (Mesa, llvmpipe here), then the default display.
 //   Platform::Device and Platform::Surfaceless try only that one (Device also takes Mesa's
 //   software device when no hardware device exists).
+//   In address-sanitizer builds create() also pins every library loaded by then (the GL driver
+//   among them) until exit, so that LeakSanitizer can attribute what the driver still holds.
 //
 // DOES NOT
 //   Create windows or surfaces, load GL functions for other threads' contexts, or share objects
