@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# sanitizer-tools: the asan suite's rerun rule (tests/sanitizers/ctest-asan.sh) decides from
-# ctest's LastTest.log which failures were only LeakSanitizer's tracer crash; this checks that
-# classifier against a log a real ctest run writes (a second or two; needs cmake, python3).
+# sanitizer-tools: the asan suite's leak scan, checked in a GL test process with the suite's own
+# options (tests/sanitizers/env.sh, lsan.supp): a leak is reported by name, and the layout on
+# which GCC 12's runtime crashes the scan does not (about 15 s; needs build-asan/, cc, python3).
 set -euo pipefail
 cd "$(dirname "$(readlink -f "$0")")/../.."
-exec python3 tests/sanitizers/test_lsan_tracer_crashes.py -v
+exec python3 tests/sanitizers/test_leak_scan.py -v
