@@ -7,11 +7,13 @@ With the options of tests/sanitizers/env.sh and the suppressions of lsan.supp:
   * a GL test whose driver-made dynamic TLS block lies 16 bytes past a page boundary passes.
     On that layout GCC 12's runtime misreads the block's extent and, with __tls_get_addr
     intercepted, the scan dies ("Tracer caught signal 11"); env.sh says why. The test moves
-    the heap with a preloaded probe (heap_probe.c) until the block lies there, shows that the
-    runtime's default options crash on it, and that the suite's do not.
+    the heap with a preloaded probe (heap_probe.c) until the block lies there and the runtime's
+    default options crash on it, and checks that with the suite's the runtime records no TLS
+    block (so it has none to misread) and the test passes at the same shift.
 
 usage: test_leak_scan.py [-v]   (needs build-asan/, which ./canopy test builds before its suites)
 """
+import math
 import os
 import re
 import subprocess
@@ -26,7 +28,8 @@ TEST = "RenderGL.ImpostorOctagonHoldsEveryCoveredTexel"
 PAGE = 4096
 # ASan's primary allocator (x86_64): size class c lives in [BEG + c * REGION, BEG + (c+1) * REGION).
 PRIMARY_BEG, REGION = 0x600000000000, 1 << 36
-MAX_TRIES = 14
+MAX_TRIES = 24  # verbose runs to find the layout (about a second each; 2-3 are usual)
+NEAR_TRIES = 6  # misses around one target before the next period
 
 
 def suite_env():
@@ -79,17 +82,19 @@ class LeakScan(unittest.TestCase):
         self.assertRegex(out, r"Direct leak of 77 byte\(s\) in 1 object\(s\)[^\n]*\n"
                               r"(\s+#\d+[^\n]*\n)*?\s+#\d+[^\n]*heap_probe_deliberate_leak")
 
-    def dynamic_tls_blocks(self, shift, size):
-        """Addresses of the malloc'd dynamic TLS blocks, and whether the runtime took one for a
-        pre-2.25 glibc block with a header (the misreading), in a run moved by `shift` blocks."""
-        env = with_option(self.env, "ASAN_OPTIONS", "verbosity=2:intercept_tls_get_addr=1")
-        _, out = self.run_test(env, shift=shift, size=size)
+    def verbose_run(self, shift, size, env=None):
+        """A run moved by `shift` blocks, with the runtime's log of every __tls_get_addr it
+        intercepts: (malloc'd dynamic TLS blocks, whether it took one for a pre-2.25 glibc block
+        with a header (the misreading), exit status, output)."""
+        env = with_option(env or with_option(self.env, "ASAN_OPTIONS", "intercept_tls_get_addr=1"),
+                          "ASAN_OPTIONS", "verbosity=2")
+        rc, out = self.run_test(env, shift=shift, size=size)
         blocks = [int(b, 16) for b in re.findall(r"__tls_get_addr: .*tls_beg: (0x[0-9a-f]+);", out)]
         heap = [b for b in blocks if PRIMARY_BEG <= b < PRIMARY_BEG + 64 * REGION]
-        return heap, "glibc >=2.19 suspected" in out
+        return heap, "glibc >=2.19 suspected" in out, rc, out
 
     def test_a_driver_tls_block_at_page_plus_16_does_not_crash_the_scan(self):
-        heap, _ = self.dynamic_tls_blocks(0, 0)
+        heap, _, _, _ = self.verbose_run(0, 0)
         if not heap:
             self.fail("no malloc'd dynamic TLS block in this GL process: the layout this test "
                       "sets up does not arise with this driver")
@@ -103,35 +108,46 @@ class LeakScan(unittest.TestCase):
                       "cannot fill")
         # Find a shift that puts the first block at page + 16. Each kept request moves later
         # blocks of the class about one chunk on (not exactly: the thread cache refills in
-        # batches), so step toward it and look at the neighbours when a step lands beside it.
-        shift, tried, found = 0, {}, None
+        # batches, and other threads' allocations can take the very chunk wanted), so step
+        # toward it, look at the neighbours when a step lands beside it, and after a few misses
+        # go one period on, where the chunk at page + 16 comes round again.
+        period = PAGE // math.gcd(chunk, PAGE)
+        shift, tried, found, near, target = 0, {}, None, 0, 0
         for _ in range(MAX_TRIES):
-            if shift in tried:
+            if near >= NEAR_TRIES:
+                shift, near = target + period, 0
+            while shift in tried:
                 shift = next(s for d in range(1, PAGE) for s in (shift + d, shift - d)
                              if s >= 0 and s not in tried)
-            heap, misread = self.dynamic_tls_blocks(shift, size)
+            heap, misread, rc, out = self.verbose_run(shift, size)
             tried[shift] = hex(heap[0]) if heap else None
+            near += 1
             if misread:
                 found = shift
                 break
             if heap:
                 # The nearest shift (never below none) that would land on page + 16.
                 off = (16 - heap[0]) % PAGE
-                shift += min((k for k in range(-shift, PAGE) if (k * chunk - off) % PAGE == 0),
-                             key=abs, default=0)
+                step = min((k for k in range(-shift, PAGE) if (k * chunk - off) % PAGE == 0),
+                           key=abs, default=0)
+                shift = target = shift + step
         self.assertIsNotNone(found, "no shift put the block at page + 16 in "
                              f"{MAX_TRIES} runs (shift: block) {tried}")
         print(f"\nshift {found} x {size} bytes puts the driver's TLS block at page + 16 "
               f"({len(tried)} runs)", file=sys.stderr)
 
-        rc, out = self.run_test(with_option(self.env, "ASAN_OPTIONS", "intercept_tls_get_addr=1"),
-                                shift=found, size=size)
+        # The runtime's default, on that layout: the test passes, then the scan dies.
         self.assertIn("[  PASSED  ]", out)
         self.assertIn("Tracer caught signal", out,
                       "the runtime's own default no longer crashes on this layout (a fixed "
                       f"runtime?): env.sh's intercept_tls_get_addr=0 may be dropped; rc {rc}")
-        rc, out = self.run_test(self.env, shift=found, size=size)
-        self.assertNotIn("Tracer caught signal", out)
+        # The suite's options at the same shift: the runtime records no TLS block at all, so it
+        # has none to misread (where the heap puts a block also varies a little from run to run,
+        # as other threads take the allocator's batches, so "none recorded" is the check).
+        heap, misread, rc, out = self.verbose_run(found, size, self.env)
+        self.assertFalse("__tls_get_addr:" in out, "the suite's options intercept __tls_get_addr")
+        self.assertFalse("Tracer caught signal" in out, out[-3000:])
+        self.assertIn("[  PASSED  ]", out)
         self.assertEqual(rc, 0, out[-3000:])
 
 
