@@ -180,6 +180,21 @@ inline float Cache::evaluate(const CacheEntry& e, const FitQuery& q, const Prepa
 }
 
 Fit Cache::best_fit(const FitQuery& q) const {
+  LookupTally t;
+  const Fit f = best_fit(q, t);
+  stats_.hits += t.hits;
+  stats_.misses += t.misses;
+  stats_.examined += t.examined;
+  return f;
+}
+
+void Cache::add_lookups(const LookupTally& t) {
+  stats_.hits += t.hits;
+  stats_.misses += t.misses;
+  stats_.examined += t.examined;
+}
+
+Fit Cache::best_fit(const FitQuery& q, LookupTally& tally) const {
   Fit best;
   if (q.model < models_.size() && models_[q.model].count > 0) {
     const Prepared p = prepare(q);
@@ -223,12 +238,12 @@ Fit Cache::best_fit(const FitQuery& q) const {
         narrow();
       }
     });
-    stats_.examined += examined;
+    tally.examined += examined;
   }
   if (best.id == kNoEntry) {
-    ++stats_.misses;
+    ++tally.misses;
   } else {
-    ++stats_.hits;
+    ++tally.hits;
   }
   return best;
 }

@@ -59,6 +59,14 @@ struct CacheStats {
   std::uint64_t failed_inserts = 0;
 };
 
+// Lookups counted by the caller: best_fit(q, tally) only reads the cache, so several threads
+// may search at once, each with its own tally, folded in with add_lookups() afterwards.
+struct LookupTally {
+  std::uint64_t hits = 0;
+  std::uint64_t misses = 0;
+  std::uint64_t examined = 0;
+};
+
 // What an object needs, for best_fit(): vo = object->viewer in model space (unit).
 struct FitQuery {
   std::uint32_t model = 0;
@@ -100,6 +108,8 @@ class Cache {
   // --- lookup ---
   // The usable entry of highest quality (the hint wins ties and anything within hint_margin).
   [[nodiscard]] Fit best_fit(const FitQuery& q) const;                  // counts a hit or a miss
+  [[nodiscard]] Fit best_fit(const FitQuery& q, LookupTally& tally) const;  // ... into `tally`
+  void add_lookups(const LookupTally& t);                                   // a tally into stats()
   [[nodiscard]] float quality_of(EntryId id, const FitQuery& q) const;  // 0 if id is invalid
   [[nodiscard]] bool valid(EntryId id) const;
   [[nodiscard]] const CacheEntry* get(EntryId id) const;  // nullptr if invalid

@@ -72,6 +72,7 @@ const std::vector<Field>& fields() {
       {"roundrobin_per_frame", &Config::roundrobin_per_frame, 2.0, false, 1.0, 1 << 20},
       {"threshold_error", &Config::threshold_error, 0.25, false, 1e-6, 1.0},
       {"overhead_ema_k", &Config::overhead_ema_k, 0.2, false, 1e-6, 1.0},
+      {"planner_threads", &Config::planner_threads, 2.0, false, 1.0, 2.0},
       {"transition_ms", &Config::transition_ms, 250.0, true, 0.0, 1e6},
       {"failure_angle_deg", &Config::failure_angle_deg, 18.0, false, 1e-3, 180.0},
   };

@@ -110,6 +110,9 @@ struct Config {
   float threshold_error = 0;     // threshold baseline: re-render when 1-q > this     (default 0.25)
   float overhead_ema_k = 0;      // EMA rate of the planner's own measured overhead   (default 0.2)
   bool ignore_overhead = false;  // true: do not charge the planner's own time (tests only)
+  // Threads for the analysis of frames of 8,192 objects or more: 1 = the caller's alone, 2 =
+  // with one helper thread per planner (the plan is the same either way)         (default 2)
+  int planner_threads = 0;
 
   // --- transitions and metrics ------------------------------------------------------------
   float transition_ms = 0;      // cross-fade time between representations [off] (default 250)

@@ -3,8 +3,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
+#include <functional>
 #include <glm/geometric.hpp>
 #include <glm/trigonometric.hpp>
+#include <mutex>
+#include <thread>
 
 #include "impostor/importance.hpp"
 #include "impostor/quality.hpp"
@@ -19,6 +23,10 @@ float ms_since(Clock::time_point t0) {
 }
 
 constexpr std::uint32_t kMaxObjects = 1u << 21;  // per-object state is a dense array
+// Frames this large have their analysis split with the helper thread (planner_threads = 2):
+// about 1 ms of work here, against tens of microseconds to wake the helper and wait for it.
+constexpr std::size_t kParallelObjects = 8192;
+constexpr std::size_t kAnalysisBlock = 256;  // objects per block of the analysis
 constexpr float kHysteresis =
     0.02f;  // keep the displayed impostor unless another is this much better
 constexpr float kMinGain = 0.002f;  // q_new - q_old below this is rounding, not an improvement
@@ -73,6 +81,74 @@ struct Planner::ObjState {
   bool yaw_valid = false;
 };
 
+// One helper thread: run(n, f) has [0, n) done in blocks of kBlock, the caller calling f(lo, hi, 0)
+// on the even blocks and the helper f(lo, hi, 1) on the odd ones, and returns when both are done.
+// Interleaved, because objects come in spatial order: halves would give one thread everything in
+// view. The job is a pointer to the caller's f, valid until run() returns.
+class Planner::Helper {
+ public:
+  Helper() : thread_([this] { loop(); }) {}
+  ~Helper() {
+    {
+      std::lock_guard<std::mutex> lock(m_);
+      quit_ = true;
+    }
+    wake_.notify_one();
+    thread_.join();
+  }
+  Helper(const Helper&) = delete;
+  Helper& operator=(const Helper&) = delete;
+
+  void run(std::size_t n, const std::function<void(std::size_t, std::size_t, int)>& f) {
+    {
+      std::lock_guard<std::mutex> lock(m_);
+      job_ = &f;
+      n_ = n;
+      done_ = false;
+      ++generation_;
+    }
+    wake_.notify_one();
+    blocks(n, 0, f);
+    std::unique_lock<std::mutex> lock(m_);
+    finished_.wait(lock, [this] { return done_; });
+    job_ = nullptr;
+  }
+
+ private:
+  static constexpr std::size_t kBlock = kAnalysisBlock;
+  static void blocks(std::size_t n, int t,
+                     const std::function<void(std::size_t, std::size_t, int)>& f) {
+    for (std::size_t lo = static_cast<std::size_t>(t) * kBlock; lo < n; lo += 2 * kBlock)
+      f(lo, std::min(n, lo + kBlock), t);
+  }
+
+  void loop() {
+    std::uint64_t seen = 0;
+    std::unique_lock<std::mutex> lock(m_);
+    for (;;) {
+      wake_.wait(lock, [&] { return quit_ || generation_ != seen; });
+      if (quit_) return;
+      seen = generation_;
+      const auto* job = job_;
+      const std::size_t n = n_;
+      lock.unlock();
+      blocks(n, 1, *job);
+      lock.lock();
+      done_ = true;
+      finished_.notify_one();
+    }
+  }
+
+  std::mutex m_;
+  std::condition_variable wake_, finished_;
+  const std::function<void(std::size_t, std::size_t, int)>* job_ = nullptr;
+  std::size_t n_ = 0;
+  std::uint64_t generation_ = 0;
+  bool done_ = false;
+  bool quit_ = false;
+  std::thread thread_;  // last: it starts once the members it uses exist
+};
+
 Planner::Planner(const Config& cfg, Cache& shared)
     : cfg_(cfg.resolved()), cost_(cfg_), cache_(shared) {
   init_lod_defaults();
@@ -124,6 +200,10 @@ inline Planner::ObjState* Planner::state_of(std::uint32_t object) {
   return grow_states(object);
 }
 
+inline const Planner::ObjState* Planner::find_state(std::uint32_t object) const {
+  return object < states_.size() ? &states_[object] : nullptr;
+}
+
 Planner::ObjState* Planner::grow_states(std::uint32_t object) {
   if (object >= kMaxObjects) return nullptr;
   states_.resize(std::max<std::size_t>(object + 1, states_.size() * 2));
@@ -136,7 +216,7 @@ FitQuery Planner::query_of(const Work& w) const {
 
 // --- analysis: importance, critical objects, best cached impostor ------------------------------
 
-void Planner::analyse_one(const VisibleObject& o, Work& w) {
+void Planner::analyse_one(const VisibleObject& o, Work& w, LookupTally& tally) const {
   w = Work{};
   w.o = &o;
   w.lods = std::clamp(o.lod_count, 1, CostModel::kMaxLods);
@@ -153,20 +233,14 @@ void Planner::analyse_one(const VisibleObject& o, Work& w) {
   if (!std::isfinite(w.d)) w.d = 3.0e38f;
   const glm::vec3 vo_world =
       w.d > 1e-12f && w.d < 3.0e38f ? to_viewer / w.d : glm::vec3(0.0f, 0.0f, 1.0f);
-  ObjState* st = state_of(o.object);
+  const ObjState* st = find_state(o.object);
   const float yaw = finite_or(o.yaw_deg, 0.0f);
-  if (st && (!st->yaw_valid || st->yaw != yaw)) {
-    st->yaw = yaw;
-    st->cs = std::cos(glm::radians(yaw));
-    st->sn = std::sin(glm::radians(yaw));
-    st->yaw_valid = true;
-  }
-  if (st) {  // world_to_model with the cached rotation (inverse of +yaw about +Y)
-    w.vo = {vo_world.x * st->cs - vo_world.z * st->sn, vo_world.y,
-            vo_world.x * st->sn + vo_world.z * st->cs};
-  } else {
-    w.vo = world_to_model(vo_world, yaw);
-  }
+  // world_to_model with the cached rotation (inverse of +yaw about +Y); a stale one is
+  // computed here the same way and stored after the analysis, which only reads.
+  const bool cached = st && st->yaw_valid && st->yaw == yaw;
+  const float cs = cached ? st->cs : std::cos(glm::radians(yaw));
+  const float sn = cached ? st->sn : std::sin(glm::radians(yaw));
+  w.vo = {vo_world.x * cs - vo_world.z * sn, vo_world.y, vo_world.x * sn + vo_world.z * cs};
   // c and the primary view's vector to the object are known already (-to_viewer is exact).
   const float g1 = view_importance_from(cfg_, cam_, cyl, w.c, -to_viewer);
   const float g2 =
@@ -181,7 +255,7 @@ void Planner::analyse_one(const VisibleObject& o, Work& w) {
   w.ri_star =
       optimal_texels(cam_.width_px, std::max(2.0f * cyl.radius, cyl.height), w.d, cam_.tan_half_h);
   if (w.critical) {
-    finish_analysis(w, st);
+    estimate_draw(w, st);
     return;
   }
   FitQuery q = query_of(w);
@@ -192,7 +266,7 @@ void Planner::analyse_one(const VisibleObject& o, Work& w) {
     const float q_cur = cache_.quality_of(st->cur.entry, q);
     if (q_cur > 0.0f) {
       w.fit = Fit{st->cur.entry, q_cur};
-      finish_analysis(w, st);
+      estimate_draw(w, st);
       return;
     }
   }
@@ -200,41 +274,91 @@ void Planner::analyse_one(const VisibleObject& o, Work& w) {
     q.hint = st->cur.entry;
     q.hint_margin = kHysteresis;
   }
-  w.fit = cache_.best_fit(q);
-  finish_analysis(w, st);
+  w.fit = cache_.best_fit(q, tally);
+  estimate_draw(w, st);
 }
 
-// Protects what the object shows (its best fit, and what it fades from) before any eviction can
-// happen, and estimates what drawing it will cost as things stand.
-void Planner::finish_analysis(Work& w, const ObjState* st) {
+// What drawing the object will cost as things stand (its fit, and what it fades from).
+void Planner::estimate_draw(Work& w, const ObjState* st) const {
   Representation r{Kind::true_geometry, w.critical ? 0 : w.lods - 1, kNoEntry};
-  if (!w.critical && w.fit.id != kNoEntry) {
-    cache_.protect(w.fit.id);
-    r = {Kind::impostor, 0, w.fit.id};
-  }
+  if (!w.critical && w.fit.id != kNoEntry) r = {Kind::impostor, 0, w.fit.id};
   w.est_ms = draw_cost(r, w.o->model);
   if (!st || st->last_frame + 1 != frame_) return;
-  // (protect() is idempotent; the shown impostor is usually the fit protected above)
-  if (st->cur.kind == Kind::impostor && st->cur.entry != r.entry) cache_.protect(st->cur.entry);
-  if (st->prev.kind == Kind::impostor) cache_.protect(st->prev.entry);
   if (st->prev.kind != Kind::none &&
       now_ms_ - st->since_ms < static_cast<double>(cfg_.transition_ms)) {
     w.est_ms += draw_cost(st->prev, w.o->model);
   }
 }
 
+// Protects what the object shows (its best fit, and what it fades from) before any eviction can
+// happen. (protect() is idempotent; the shown impostor is usually the fit.)
+void Planner::protect_shown(const Work& w, const ObjState* st) {
+  if (!w.critical && w.fit.id != kNoEntry) cache_.protect(w.fit.id);
+  if (!st || st->last_frame + 1 != frame_) return;
+  if (st->cur.kind == Kind::impostor && st->cur.entry != w.fit.id) cache_.protect(st->cur.entry);
+  if (st->prev.kind == Kind::impostor) cache_.protect(st->prev.entry);
+}
+
 float Planner::analyse(const FrameInput& in) {
-  work_.resize(in.objects.size());
+  const std::size_t n = in.objects.size();
+  work_.resize(n);
+  // Per-object state exists for every id before the analysis, which only reads it.
+  // (Ids of kMaxObjects and beyond have none.)
+  std::uint32_t max_id = 0;
+  bool any = false;
+  for (const VisibleObject& o : in.objects) {
+    if (o.object >= kMaxObjects) continue;
+    max_id = std::max(max_id, o.object);
+    any = true;
+  }
+  if (any) (void)state_of(max_id);
+  struct alignas(64) Tally {  // one cache line each: both threads count every lookup
+    LookupTally t;
+  };
+  std::array<Tally, 2> tally{};
+  const std::function<void(std::size_t, std::size_t, int)> part = [&](std::size_t lo,
+                                                                      std::size_t hi, int t) {
+    LookupTally& mine = tally[static_cast<std::size_t>(t)].t;
+    for (std::size_t i = lo; i < hi; ++i) analyse_one(in.objects[i], work_[i], mine);
+  };
+  // Then in order, on this thread: the yaw cache, protections, sums, candidates. Nothing here
+  // changes what a later object's analysis finds, so alone this runs block by block, right
+  // after each block's analysis, while its data is in cache; with the helper, after all of it.
   const bool gremm = cfg_.planner == PlannerKind::gremm;
   if (gremm) begin_candidates();
   double draw_ms = 0.0, unbaked_ms = 0.0;
-  for (std::size_t i = 0; i < in.objects.size(); ++i) {
-    analyse_one(in.objects[i], work_[i]);
-    draw_ms += static_cast<double>(work_[i].est_ms);
-    if (!work_[i].critical && work_[i].fit.id == kNoEntry)
-      unbaked_ms += static_cast<double>(work_[i].est_ms);
-    if (gremm) note_candidate(static_cast<std::uint32_t>(i));
+  const auto post = [&](std::size_t lo, std::size_t hi) {
+    for (std::size_t i = lo; i < hi; ++i) {
+      const Work& w = work_[i];
+      if (finite3(w.o->centre)) {  // (a garbage position is drawn as it is: nothing to keep)
+        ObjState* st = state_of(w.o->object);
+        const float yaw = finite_or(w.o->yaw_deg, 0.0f);
+        if (st && (!st->yaw_valid || st->yaw != yaw)) {
+          st->yaw = yaw;
+          st->cs = std::cos(glm::radians(yaw));
+          st->sn = std::sin(glm::radians(yaw));
+          st->yaw_valid = true;
+        }
+        protect_shown(w, st);
+      }
+      draw_ms += static_cast<double>(w.est_ms);
+      if (!w.critical && w.fit.id == kNoEntry) unbaked_ms += static_cast<double>(w.est_ms);
+      if (gremm) note_candidate(static_cast<std::uint32_t>(i));
+    }
+  };
+  if (n >= kParallelObjects && cfg_.planner_threads >= 2) {
+    if (!helper_) helper_ = std::make_unique<Helper>();
+    helper_->run(n, part);
+    post(0, n);
+  } else {
+    for (std::size_t lo = 0; lo < n; lo += kAnalysisBlock) {
+      const std::size_t hi = std::min(n, lo + kAnalysisBlock);
+      part(lo, hi, 0);
+      post(lo, hi);
+    }
   }
+  cache_.add_lookups(tally[0].t);
+  cache_.add_lookups(tally[1].t);
   plan_.unbaked_draw_ms = static_cast<float>(unbaked_ms);
   return static_cast<float>(draw_ms);
 }

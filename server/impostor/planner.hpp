@@ -38,7 +38,10 @@
 //   bakes at max_bakes_per_frame.
 // Object ids and model ids are small dense integers (per-id arrays; ids >= 2^21 get no
 // cross-fade state). DOES NOT: cull, draw, touch GL, or measure GPU time.
-// Thread-safety: a Planner is used by one thread; plan() must not run concurrently.
+// Thread-safety: a Planner is used by one thread; plan() must not run concurrently. With
+// Config::planner_threads = 2 (the default), a frame of 8,192 objects or more has its analysis
+// (importance, lookup) split with one helper thread the planner owns; plan() returns only once
+// the helper is done, so nothing of it is seen from outside.
 #pragma once
 
 #include <array>
@@ -160,9 +163,13 @@ class Planner {
   struct Option;
   struct ObjState;
 
+  class Helper;
+
   float analyse(const FrameInput& in);  // returns the estimated draw time
-  void analyse_one(const VisibleObject& o, Work& w);
-  void finish_analysis(Work& w, const ObjState* st);
+  // Reads only (the cache, per-object state): runs on two threads at once for large frames.
+  void analyse_one(const VisibleObject& o, Work& w, LookupTally& tally) const;
+  void estimate_draw(Work& w, const ObjState* st) const;
+  void protect_shown(const Work& w, const ObjState* st);
   void select_gremm(float free_ms);
   void select_threshold();
   void select_roundrobin();
@@ -183,6 +190,7 @@ class Planner {
   [[nodiscard]] FitQuery query_of(const Work& w) const;
   [[nodiscard]] float draw_cost(const Representation& r, std::uint32_t model) const;
   ObjState* state_of(std::uint32_t object);
+  [[nodiscard]] const ObjState* find_state(std::uint32_t object) const;  // never grows
   ObjState* grow_states(std::uint32_t object);  // state_of's slow path
   void init_lod_defaults();
 
@@ -206,6 +214,7 @@ class Planner {
   bool rr_started_ = false;
   double now_ms_ = 0.0;
 
+  std::unique_ptr<Helper> helper_;  // started by the first frame of kParallelObjects or more
   std::vector<Work> work_;
   std::vector<Option> options_;
   struct Chosen {

@@ -4,6 +4,8 @@
 // Reproducible: the flight is periodic (kPeriod frames, a closed circle with the view turning
 // twice per lap) and each benchmark times a fixed number of whole periods after the warm-up,
 // so every run times the same camera poses whatever Google Benchmark would have chosen.
+// The second argument is Config::planner_threads (2 ships); "Time" is wall-clock time per
+// frame, which is what the render thread waits, while "CPU" counts the calling thread only.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -59,7 +61,9 @@ void BM_PlanFrame(benchmark::State& state) {
   const auto objs = forest(static_cast<std::uint32_t>(state.range(0)));
   RecordingDevice dev;
   dev.keep_calls = false;
-  Planner planner;  // defaults: 64 MiB cache, GREMM planner
+  Config cfg;  // defaults: 64 MiB cache, GREMM planner
+  cfg.planner_threads = static_cast<int>(state.range(1));
+  Planner planner(cfg);
   int frame = 0;
   const auto step = [&] {
     FrameInput in;
@@ -93,8 +97,11 @@ void BM_PlanFrame(benchmark::State& state) {
 }
 
 // Whole laps only (iterations = a multiple of kPeriod), so the mean covers every pose once.
-BENCHMARK(BM_PlanFrame)->Arg(2560)->Iterations(5 * kPeriod)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_PlanFrame)->Arg(100000)->Iterations(kPeriod)->Unit(benchmark::kMillisecond);
+// At 100,000 with one thread and with the helper, in the same run (2,560 is below the size at
+// which the helper is used).
+BENCHMARK(BM_PlanFrame)->Args({2560, 2})->Iterations(5 * kPeriod)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PlanFrame)->Args({100000, 1})->Iterations(kPeriod)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PlanFrame)->Args({100000, 2})->Iterations(kPeriod)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace canopy::impostor

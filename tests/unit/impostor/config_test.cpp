@@ -25,6 +25,23 @@ TEST(ImpostorConfig, ZeroMeansDefault) {
   EXPECT_FLOAT_EQ(r.cluster_factor, 0.0f) << "cluster impostors are off unless a scene asks";
   EXPECT_FLOAT_EQ(r.spare_true_fraction, 1.0f);
   EXPECT_FLOAT_EQ(r.spare_true_keep, 1.5f);
+  EXPECT_EQ(r.planner_threads, 2);
+}
+
+TEST(ImpostorConfig, PlannerThreadsAreOneOrTwo) {
+  Config c;
+  c.planner_threads = 1;
+  EXPECT_EQ(c.resolved().planner_threads, 1);
+  c.planner_threads = 8;  // one helper at most
+  EXPECT_EQ(c.resolved().planner_threads, 2);
+  c.planner_threads = -3;  // not a switch that can be off: the default
+  EXPECT_EQ(c.resolved().planner_threads, 2);
+  std::string err;
+  Config loaded;
+  EXPECT_EQ(load_config(nlohmann::json::parse(R"({"planner_threads": 1})"), loaded, err),
+            ConfigError::none)
+      << err;
+  EXPECT_EQ(loaded.resolved().planner_threads, 1);
 }
 
 TEST(ImpostorConfig, ClusterFactorIsOffOrAtLeastOneAndAHalf) {

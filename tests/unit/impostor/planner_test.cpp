@@ -592,18 +592,28 @@ TEST(ImpostorPlanner, OverheadIsMeasuredAndCharged) {
   EXPECT_NEAR(p.planned_ms, p.charged_overhead_ms + p.est_draw_ms + p.est_bake_ms, 1e-4f);
 }
 
+// n trees of `models` models and 3 LODs, `columns` to a row `spacing` m apart, centred on the
+// origin, each turned its own way.
+std::vector<VisibleObject> grid_forest(std::uint32_t n, std::uint32_t columns, float spacing,
+                                       std::uint32_t models) {
+  std::vector<VisibleObject> objs;
+  const float half_x = 0.5f * spacing * static_cast<float>(columns - 1);
+  const float half_z = 0.5f * spacing * static_cast<float>((n - 1) / columns);
+  for (std::uint32_t i = 0; i < n; ++i) {
+    const float x = static_cast<float>(i % columns) * spacing - half_x;
+    const float z = static_cast<float>(i / columns) * spacing - half_z;
+    VisibleObject o = tree(i, {x, 0.0f, z}, i % models, 3);
+    o.yaw_deg = static_cast<float>(i * 37 % 360);
+    objs.push_back(o);
+  }
+  return objs;
+}
+
 TEST(ImpostorPlanner, HundredThousandInstances) {
   RecordingDevice dev;
   dev.keep_calls = false;
   Planner planner;
-  std::vector<VisibleObject> objs;
-  for (std::uint32_t i = 0; i < 100000; ++i) {
-    const float x = static_cast<float>(i % 317) * 5.0f - 790.0f;
-    const float z = static_cast<float>(i / 317) * 5.0f - 790.0f;
-    VisibleObject o = tree(i, {x, 0.0f, z}, i % 4, 3);
-    o.yaw_deg = static_cast<float>(i * 37 % 360);
-    objs.push_back(o);
-  }
+  const std::vector<VisibleObject> objs = grid_forest(100000, 317, 5.0f, 4);
   for (int f = 0; f < 3; ++f) {
     const Camera cam = camera_at({0.5f * static_cast<float>(f), 3.0f, 0.0f});
     const FramePlan& p = planner.plan(input(cam, objs, 33.0f, 33.0 * f), dev);
@@ -612,6 +622,55 @@ TEST(ImpostorPlanner, HundredThousandInstances) {
     EXPECT_GE(p.bakes.size(), 1u);
     EXPECT_LE(p.bakes.size(), 64u);
   }
+}
+
+// planner_threads = 2 splits the analysis of a large frame with a helper thread: the plans are
+// the same, item for item and bit for bit, as with one thread, frame after frame.
+TEST(ImpostorPlanner, TheHelperThreadPlansExactlyAsOneThread) {
+  std::vector<VisibleObject> objs = grid_forest(20000, 149, 4.0f, 5);
+  std::vector<std::unique_ptr<RecordingDevice>> devs;
+  std::vector<std::unique_ptr<Planner>> planners;
+  for (int threads : {1, 2}) {
+    Config c = quiet_config();  // no overhead charge: the budget does not depend on timing
+    c.planner_threads = threads;
+    planners.push_back(std::make_unique<Planner>(c));
+    devs.push_back(std::make_unique<RecordingDevice>());
+    devs.back()->keep_calls = false;
+  }
+  for (int f = 0; f < 8; ++f) {
+    const float t = static_cast<float>(f);
+    const Camera cam =
+        camera_at({3.0f * t, 4.0f, 10.0f - 2.0f * t},
+                  glm::normalize(glm::vec3(std::sin(0.2f * t), -0.05f, -std::cos(0.2f * t))));
+    if (f == 5) objs[7].yaw_deg += 90.0f;  // a changed rotation goes through the yaw cache
+    const FramePlan& a = planners[0]->plan(input(cam, objs, 33.0f, 33.0 * f), *devs[0]);
+    const FramePlan& b = planners[1]->plan(input(cam, objs, 33.0f, 33.0 * f), *devs[1]);
+    ASSERT_EQ(a.draws.size(), b.draws.size());
+    for (std::size_t i = 0; i < a.draws.size(); ++i) {
+      const DrawItem& x = a.draws[i];
+      const DrawItem& y = b.draws[i];
+      ASSERT_TRUE(x.object == y.object && x.current == y.current && x.previous == y.previous &&
+                  x.blend == y.blend && x.quality == y.quality && x.importance == y.importance &&
+                  x.critical == y.critical && x.fallback == y.fallback &&
+                  x.view_dir_model == y.view_dir_model)
+          << "frame " << f << ", draw " << i;
+    }
+    ASSERT_EQ(a.bakes.size(), b.bakes.size()) << "frame " << f;
+    for (std::size_t i = 0; i < a.bakes.size(); ++i) {
+      EXPECT_EQ(a.bakes[i].request.object, b.bakes[i].request.object);
+      EXPECT_EQ(a.bakes[i].request.lod, b.bakes[i].request.lod);
+      EXPECT_EQ(a.bakes[i].request.dir_model, b.bakes[i].request.dir_model);
+      EXPECT_EQ(a.bakes[i].benefit, b.bakes[i].benefit);
+    }
+    EXPECT_EQ(a.scene_quality, b.scene_quality);
+    EXPECT_EQ(a.planned_ms, b.planned_ms);
+    EXPECT_GE(a.bakes.size(), 1u);
+  }
+  const CacheStats sa = planners[0]->cache().stats(), sb = planners[1]->cache().stats();
+  EXPECT_EQ(sa.hits, sb.hits);
+  EXPECT_EQ(sa.misses, sb.misses);
+  EXPECT_EQ(sa.examined, sb.examined);
+  EXPECT_GT(sa.hits, 0u) << "the frames after the first find impostors";
 }
 
 }  // namespace
