@@ -8,6 +8,7 @@
 #include <glm/geometric.hpp>
 #include <glm/trigonometric.hpp>
 #include <mutex>
+#include <system_error>
 #include <thread>
 
 #include "impostor/importance.hpp"
@@ -346,8 +347,14 @@ float Planner::analyse(const FrameInput& in) {
       if (gremm) note_candidate(static_cast<std::uint32_t>(i));
     }
   };
-  if (n >= kParallelObjects && cfg_.planner_threads >= 2) {
-    if (!helper_) helper_ = std::make_unique<Helper>();
+  if (n >= kParallelObjects && cfg_.planner_threads >= 2 && !helper_ && !helper_failed_) {
+    try {
+      helper_ = std::make_unique<Helper>();
+    } catch (const std::system_error&) {  // no thread to be had (a pids limit): plan alone
+      helper_failed_ = true;
+    }
+  }
+  if (n >= kParallelObjects && helper_ && cfg_.planner_threads >= 2) {
     helper_->run(n, part);
     post(0, n);
   } else {

@@ -215,6 +215,7 @@ class Planner {
   double now_ms_ = 0.0;
 
   std::unique_ptr<Helper> helper_;  // started by the first frame of kParallelObjects or more
+  bool helper_failed_ = false;      // the thread could not be started: the analysis runs alone
   std::vector<Work> work_;
   std::vector<Option> options_;
   struct Chosen {
