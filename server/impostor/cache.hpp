@@ -205,6 +205,7 @@ class Cache {
   std::vector<ModelIndex> models_;  // indexed by model id (small, dense)
   std::uint64_t frame_ = 0;
   mutable CacheStats stats_;
+  void count_lookups(const LookupTally& t) const;
 };
 
 // --- inline: called for every object every frame (planner analysis and assignment).

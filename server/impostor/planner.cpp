@@ -303,16 +303,9 @@ void Planner::protect_shown(const Work& w, const ObjState* st) {
 float Planner::analyse(const FrameInput& in) {
   const std::size_t n = in.objects.size();
   work_.resize(n);
-  // Per-object state exists for every id before the analysis, which only reads it.
-  // (Ids of kMaxObjects and beyond have none.)
-  std::uint32_t max_id = 0;
-  bool any = false;
-  for (const VisibleObject& o : in.objects) {
-    if (o.object >= kMaxObjects) continue;
-    max_id = std::max(max_id, o.object);
-    any = true;
-  }
-  if (any) (void)state_of(max_id);
+  // The analysis only reads per-object state: an id seen for the first time has none yet, which
+  // it takes as the fresh state it is (never shown, nothing to fade from); the in-order pass
+  // below creates it.
   struct alignas(64) Tally {  // one cache line each: both threads count every lookup
     LookupTally t;
   };
@@ -347,14 +340,7 @@ float Planner::analyse(const FrameInput& in) {
       if (gremm) note_candidate(static_cast<std::uint32_t>(i));
     }
   };
-  if (n >= kParallelObjects && cfg_.planner_threads >= 2 && !helper_ && !helper_failed_) {
-    try {
-      helper_ = std::make_unique<Helper>();
-    } catch (const std::system_error&) {  // no thread to be had (a pids limit): plan alone
-      helper_failed_ = true;
-    }
-  }
-  if (n >= kParallelObjects && helper_ && cfg_.planner_threads >= 2) {
+  if (n >= kParallelObjects && cfg_.planner_threads >= 2 && start_helper()) {
     helper_->run(n, part);
     post(0, n);
   } else {
@@ -368,6 +354,17 @@ float Planner::analyse(const FrameInput& in) {
   cache_.add_lookups(tally[1].t);
   plan_.unbaked_draw_ms = static_cast<float>(unbaked_ms);
   return static_cast<float>(draw_ms);
+}
+
+bool Planner::start_helper() {
+  if (!helper_ && !helper_failed_) {
+    try {
+      helper_ = std::make_unique<Helper>();
+    } catch (const std::system_error&) {  // no thread to be had (a pids limit): plan alone
+      helper_failed_ = true;
+    }
+  }
+  return helper_ != nullptr;
 }
 
 float Planner::draw_cost(const Representation& r, std::uint32_t model) const {

@@ -170,6 +170,7 @@ class Planner {
   void analyse_one(const VisibleObject& o, Work& w, LookupTally& tally) const;
   void estimate_draw(Work& w, const ObjState* st) const;
   void protect_shown(const Work& w, const ObjState* st);
+  bool start_helper();  // false if the thread cannot be started (then never tried again)
   void select_gremm(float free_ms);
   void select_threshold();
   void select_roundrobin();

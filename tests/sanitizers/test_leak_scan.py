@@ -94,7 +94,7 @@ class LeakScan(unittest.TestCase):
         return heap, "glibc >=2.19 suspected" in out, rc, out
 
     def test_a_driver_tls_block_at_page_plus_16_does_not_crash_the_scan(self):
-        heap, _, _, _ = self.verbose_run(0, 0)
+        heap, misread, rc, out = self.verbose_run(0, 0)  # unmoved: the first of the tries
         if not heap:
             self.fail("no malloc'd dynamic TLS block in this GL process: the layout this test "
                       "sets up does not arise with this driver")
@@ -112,8 +112,14 @@ class LeakScan(unittest.TestCase):
         # toward it, look at the neighbours when a step lands beside it, and after a few misses
         # go one period on, where the chunk at page + 16 comes round again.
         period = PAGE // math.gcd(chunk, PAGE)
-        shift, tried, found, near, target = 0, {}, None, 0, 0
-        for _ in range(MAX_TRIES):
+        shift, tried, near, target = 0, {0: hex(heap[0])}, 1, 0
+        while not misread and len(tried) < MAX_TRIES:
+            if heap:
+                # The nearest shift (never below none) that would land on page + 16.
+                off = (16 - heap[0]) % PAGE
+                step = min((k for k in range(-shift, PAGE) if (k * chunk - off) % PAGE == 0),
+                           key=abs, default=0)
+                shift = target = shift + step
             if near >= NEAR_TRIES:
                 shift, near = target + period, 0
             while shift in tried:
@@ -122,17 +128,9 @@ class LeakScan(unittest.TestCase):
             heap, misread, rc, out = self.verbose_run(shift, size)
             tried[shift] = hex(heap[0]) if heap else None
             near += 1
-            if misread:
-                found = shift
-                break
-            if heap:
-                # The nearest shift (never below none) that would land on page + 16.
-                off = (16 - heap[0]) % PAGE
-                step = min((k for k in range(-shift, PAGE) if (k * chunk - off) % PAGE == 0),
-                           key=abs, default=0)
-                shift = target = shift + step
-        self.assertIsNotNone(found, "no shift put the block at page + 16 in "
-                             f"{MAX_TRIES} runs (shift: block) {tried}")
+        self.assertTrue(misread, "no shift put the block at page + 16 in "
+                        f"{MAX_TRIES} runs (shift: block) {tried}")
+        found = shift
         print(f"\nshift {found} x {size} bytes puts the driver's TLS block at page + 16 "
               f"({len(tried)} runs)", file=sys.stderr)
 
