@@ -86,6 +86,12 @@ struct Config {
   // --- planning, §8 -------------------------------------------------------------------------
   PlannerKind planner = PlannerKind::gremm;
   float carry_max_fraction = 0;  // carried time bounded by this * frame budget [off] (default 0.5)
+  // Time owed by frames that ran over their allotment (measured, see FrameInput::last_frame_ms)
+  // is carried up to this * budget, so the mean frame time meets the budget even when the
+  // floors (critical trees, forced bakes) overrun it for a few frames; one frame adds at most
+  // carry_max_fraction * budget of debt, so a stall is forgiven rather than repaid [no debt
+  // beyond carry_max_fraction]                                                 (default 2)
+  float debt_max_fraction = 0;
   int min_bakes_per_frame = 0;   // never starve: bakes forced per frame [off]        (default 1)
   // Never starve those that need it: a bake beyond the budget is forced only for an option
   // that raises its object's quality by at least this; when every impostor is good, the

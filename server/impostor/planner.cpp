@@ -782,7 +782,11 @@ float Planner::carry_in(const FrameInput& in, float budget) const {
   if (!has_prev_) return 0.0f;
   const float max_carry = cfg_.carry_max_fraction * budget;
   if (std::isfinite(in.last_frame_ms) && in.last_frame_ms > 0.0f) {
-    return std::clamp(last_allotted_ - in.last_frame_ms, -max_carry, max_carry);
+    // An integrator: the carry the last frame was given, plus what it saved (or overran)
+    // against its budget; one frame's share is bounded, so a stall is forgiven, not repaid.
+    const float max_debt = std::max(cfg_.debt_max_fraction, cfg_.carry_max_fraction) * budget;
+    const float step = std::clamp(last_budget_ - in.last_frame_ms, -max_carry, max_carry);
+    return std::clamp(last_carry_in_ + step, -max_debt, max_carry);
   }
   return std::clamp(last_carry_out_, 0.0f, max_carry);
 }
@@ -857,7 +861,8 @@ const FramePlan& Planner::plan(const FrameInput& in, Device& dev) {
 
   prev_camera_ = in.camera;
   has_prev_ = true;
-  last_allotted_ = budget + plan_.carry_in_ms;
+  last_budget_ = budget;
+  last_carry_in_ = plan_.carry_in_ms;
   last_carry_out_ = plan_.carry_out_ms;
   return plan_;
 }

@@ -26,11 +26,12 @@
 //   (bounded by carry_max_fraction*budget, or, when last_frame_ms is given, the time allotted
 //   last frame (budget + its carry) minus the time it took: an integrator, so a steady cost
 //   the plan does not see, such as the caller's readback, is absorbed and the mean frame time
-//   converges on the budget). Objects on a re-rendered impostor switch to the new one when it
-//   fits them better. Objects with no usable impostor that were not baked are drawn true at
-//   their coarsest LOD (`fallback`). GREMM then spends what the bakes left of the free time
-//   (spare_true_fraction of it) on drawing the non-critical objects in view that gain most
-//   quality per millisecond true (at their best LOD) instead of as impostors (`spare_true`;
+//   converges on the budget; debt up to debt_max_fraction*budget, at most
+//   carry_max_fraction*budget of it from one frame). Objects on a re-rendered impostor switch
+//   to the new one when it fits them better. Objects with no usable impostor that were not baked
+//   are drawn true at their coarsest LOD (`fallback`). GREMM then spends what the bakes left of the
+//   free time (spare_true_fraction of it) on drawing the non-critical objects in view that gain
+//   most quality per millisecond true (at their best LOD) instead of as impostors (`spare_true`;
 //   those drawn so last frame get a spare_true_keep bonus against churn).
 //   Config::planner selects the baselines instead: `threshold` (Schaufler 1995: bake for every
 //   object whose error 1-q exceeds threshold_error, no budget) and `roundrobin` (a fixed
@@ -206,7 +207,8 @@ class Planner {
   bool sec_differs_ = false;
   Camera prev_camera_;
   bool has_prev_ = false;
-  float last_allotted_ = 0.0f;  // budget + carry of the previous frame
+  float last_budget_ = 0.0f;  // the previous frame's budget and carry (its allotment: the sum)
+  float last_carry_in_ = 0.0f;
   float last_carry_out_ = 0.0f;
   float tail_ema_ms_ = 0.0f;
   float spare_ms_ = 0.0f;   // free time the greedy left unspent this frame

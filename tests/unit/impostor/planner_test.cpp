@@ -142,12 +142,36 @@ TEST(ImpostorPlanner, MeasuredFrameTimeCorrectsTheCarry) {
   FrameInput in = input(camera_at({0, 0, 0}), objs, 10.0f, 16.0);
   in.last_frame_ms = 12.0f;  // allotted 10, took 12: carry -2
   EXPECT_NEAR(planner.plan(in, dev).carry_in_ms, -2.0f, 1e-5f);
-  in.last_frame_ms = 30.0f;  // allotted 10 - 2 = 8, took 30: -22, bounded at -0.5*10
-  EXPECT_NEAR(planner.plan(in, dev).carry_in_ms, -5.0f, 1e-5f);
-  in.last_frame_ms = 7.0f;  // allotted 10 - 5 = 5, took 7: still 2 over
-  EXPECT_NEAR(planner.plan(in, dev).carry_in_ms, -2.0f, 1e-5f);
-  in.last_frame_ms = 5.0f;  // allotted 8, took 5: 3 saved
-  EXPECT_NEAR(planner.plan(in, dev).carry_in_ms, 3.0f, 1e-5f);
+  // A stall: 20 over the budget, of which one frame passes on at most 0.5 * 10.
+  in.last_frame_ms = 30.0f;
+  EXPECT_NEAR(planner.plan(in, dev).carry_in_ms, -7.0f, 1e-5f);
+  in.last_frame_ms = 7.0f;  // 3 under the budget: 3 of the 7 repaid
+  EXPECT_NEAR(planner.plan(in, dev).carry_in_ms, -4.0f, 1e-5f);
+  in.last_frame_ms = 5.0f;  // 5 under: the debt is repaid and 1 saved
+  EXPECT_NEAR(planner.plan(in, dev).carry_in_ms, 1.0f, 1e-5f);
+}
+
+TEST(ImpostorPlanner, DebtIsBoundedByDebtMaxAndSavingsByCarryMax) {
+  RecordingDevice dev;
+  Config c = quiet_config();
+  c.debt_max_fraction = 1.2f;
+  Planner planner(c);
+  const auto objs = row_of_ten();
+  planner.plan(input(camera_at({0, 0, 0}), objs, 10.0f), dev);
+  FrameInput in = input(camera_at({0, 0, 0}), objs, 10.0f, 16.0);
+  in.last_frame_ms = 14.0f;  // 4 over, frame after frame: -4, -8, then -12 (1.2 * 10)
+  for (float expected : {-4.0f, -8.0f, -12.0f, -12.0f})
+    EXPECT_NEAR(planner.plan(in, dev).carry_in_ms, expected, 1e-5f);
+  in.last_frame_ms = 6.0f;  // 4 under: repaid at 4 a frame, savings stop at 0.5 * 10
+  for (float expected : {-8.0f, -4.0f, 0.0f, 4.0f, 5.0f, 5.0f})
+    EXPECT_NEAR(planner.plan(in, dev).carry_in_ms, expected, 1e-5f);
+  // Below carry_max_fraction, debt_max_fraction does not bound the debt more than the savings.
+  c.debt_max_fraction = 0.1f;
+  Planner equal(c);
+  equal.plan(input(camera_at({0, 0, 0}), objs, 10.0f), dev);
+  in.last_frame_ms = 14.0f;
+  for (float expected : {-4.0f, -5.0f})
+    EXPECT_NEAR(equal.plan(in, dev).carry_in_ms, expected, 1e-5f);
 }
 
 TEST(ImpostorPlanner, ASteadyUnplannedCostIsAbsorbedByTheCarry) {
