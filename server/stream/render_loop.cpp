@@ -179,7 +179,9 @@ void RenderLoop::render_main() {
     // The still frame gets a larger frame budget, so the planner refreshes more impostors.
     req.target_fps = float(refined ? std::max(1.0, set.target_fps / 2.0) : set.target_fps);
     req.now_ms = double(t0) / 1000.0;
-    req.last_frame_ms = vit->second.last_frame_ms;
+    // The still frame is off the schedule, so it owes nothing: without the last frame's time
+    // the planner carries only unspent time into it, not the moving frames' debt.
+    req.last_frame_ms = refined ? 0.0f : vit->second.last_frame_ms;
     // Late latching: a camera that arrived while the frame was planned and baked is the one it
     // is drawn from (and echoes), so its latency counts the drawing only.
     req.refresh_camera = [&](scene::Camera& cam) {

@@ -172,6 +172,11 @@ TEST(ImpostorPlanner, DebtIsBoundedByDebtMaxAndSavingsByCarryMax) {
   in.last_frame_ms = 14.0f;
   for (float expected : {-4.0f, -5.0f})
     EXPECT_NEAR(equal.plan(in, dev).carry_in_ms, expected, 1e-5f);
+  // A frame without the last one's time (the stream's still frame) takes no debt along.
+  in.last_frame_ms = 0.0f;
+  const FramePlan& still = equal.plan(in, dev);
+  EXPECT_GE(still.carry_in_ms, 0.0f);
+  EXPECT_LE(still.carry_in_ms, 0.5f * 10.0f);
 }
 
 TEST(ImpostorPlanner, ASteadyUnplannedCostIsAbsorbedByTheCarry) {
