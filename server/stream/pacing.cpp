@@ -91,28 +91,29 @@ bool Pacer::on_ack(std::uint32_t frame_id) {
   return true;
 }
 
-void RateWindow::roll(std::int64_t now_us) {
-  const std::int64_t window = now_us / 1'000'000;
-  if (window != window_start_) {
-    window_start_ = window;
-    count_ = 0;
-  }
-}
-
 bool RateWindow::allow(std::int64_t now_us) {
-  roll(now_us);
-  if (count_ >= limit_) {
-    count_ = limit_ + 1;  // remember that something was refused in this window
+  if (limit_ == 0) {
+    refused_ = true;
     return false;
   }
-  ++count_;
+  if (count_ == accepted_.size()) {  // full: the oldest must be a second old
+    if (now_us - accepted_[next_] < 1'000'000) {
+      refused_ = true;
+      return false;
+    }
+  } else {
+    ++count_;
+  }
+  accepted_[next_] = now_us;
+  next_ = (next_ + 1) % accepted_.size();
   return true;
 }
 
 bool RateWindow::report_due(std::int64_t now_us) {
-  roll(now_us);
-  if (count_ <= limit_ || last_report_window_ == window_start_) return false;
-  last_report_window_ = window_start_;
+  if (!refused_ || (reported_ && now_us - last_report_us_ < 1'000'000)) return false;
+  refused_ = false;
+  reported_ = true;
+  last_report_us_ = now_us;
   return true;
 }
 

@@ -29,6 +29,7 @@
 #include <cstdint>
 #include <deque>
 #include <utility>
+#include <vector>
 
 namespace canopy::stream {
 
@@ -82,20 +83,26 @@ class Pacer {
   std::deque<std::pair<std::uint32_t, std::int64_t>> unacked_;  // (frame id, send time)
 };
 
-// Counts events in fixed one-second windows: allow() is false beyond `per_second`.
+// At most `per_second` events in any one second (a sliding window over the accepted events'
+// times, kept in a ring of that size): allow() is false beyond it. Fixed calendar-second
+// windows let twice the rate through across a boundary, and a burst split by one was not
+// limited at all.
 class RateWindow {
  public:
-  explicit RateWindow(std::uint32_t per_second = 240) : limit_(per_second) {}
+  explicit RateWindow(std::uint32_t per_second = 240)
+      : limit_(per_second), accepted_(per_second > 0 ? per_second : 1) {}
   bool allow(std::int64_t now_us);
-  // True at most once per window in which allow() refused something.
+  // True at most once a second, when allow() has refused something since the last report.
   bool report_due(std::int64_t now_us);
 
  private:
-  void roll(std::int64_t now_us);
   std::uint32_t limit_;
-  std::int64_t window_start_ = -1;
-  std::uint32_t count_ = 0;
-  std::int64_t last_report_window_ = -2;
+  std::vector<std::int64_t> accepted_;  // ring: the last limit_ accepted times
+  std::size_t next_ = 0;                // the oldest (once full), overwritten next
+  std::size_t count_ = 0;
+  bool refused_ = false;  // since the last report
+  std::int64_t last_report_us_ = 0;
+  bool reported_ = false;
 };
 
 // SPEC.md section 6: more than `budget` non-fatal errors within `window_us` closes the session;

@@ -208,8 +208,25 @@ TEST(RateWindow, LimitsPerSecondAndReportsOncePerWindow) {
   EXPECT_FALSE(r.allow(4));
   EXPECT_TRUE(r.report_due(5));
   EXPECT_FALSE(r.report_due(6));
-  EXPECT_TRUE(r.allow(1'000'000));  // next window
+  EXPECT_TRUE(r.allow(1'000'000));  // a second after the first
   EXPECT_FALSE(r.report_due(1'000'001));
+  EXPECT_FALSE(r.allow(1'000'000));  // the oldest kept (at 1) is not a second old
+  EXPECT_FALSE(r.report_due(1'000'003)) << "at most one report a second";
+  EXPECT_TRUE(r.report_due(1'000'006));
+}
+
+TEST(RateWindow, ABurstAcrossASecondBoundaryIsLimitedToo) {
+  // Fixed calendar seconds let all five through (two before the boundary, three after).
+  RateWindow r(3);
+  EXPECT_TRUE(r.allow(999'990));
+  EXPECT_TRUE(r.allow(999'995));
+  EXPECT_TRUE(r.allow(1'000'000));
+  EXPECT_FALSE(r.allow(1'000'001));
+  EXPECT_FALSE(r.allow(1'000'002));
+  EXPECT_TRUE(r.report_due(1'000'003));
+  // Sustained at the limit (one every third of a second), nothing is refused.
+  for (int i = 1; i <= 30; ++i) EXPECT_TRUE(r.allow(1'999'990 + std::int64_t(i) * 333'334)) << i;
+  EXPECT_FALSE(r.report_due(12'000'000));
 }
 
 TEST(ErrorBudget, ElevenErrorsInTenSecondsExhaustTheBudget) {
