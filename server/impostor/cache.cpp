@@ -182,15 +182,11 @@ inline float Cache::evaluate(const CacheEntry& e, const FitQuery& q, const Prepa
 Fit Cache::best_fit(const FitQuery& q) const {
   LookupTally t;
   const Fit f = best_fit(q, t);
-  count_lookups(t);
+  add_lookups(t);
   return f;
 }
 
-void Cache::add_lookups(const LookupTally& t) {
-  count_lookups(t);
-}
-
-void Cache::count_lookups(const LookupTally& t) const {  // stats_ is mutable: lookups are const
+void Cache::add_lookups(const LookupTally& t) const {  // stats_ is mutable: lookups are const
   stats_.hits += t.hits;
   stats_.misses += t.misses;
   stats_.examined += t.examined;

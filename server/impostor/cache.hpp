@@ -109,7 +109,7 @@ class Cache {
   // The usable entry of highest quality (the hint wins ties and anything within hint_margin).
   [[nodiscard]] Fit best_fit(const FitQuery& q) const;                  // counts a hit or a miss
   [[nodiscard]] Fit best_fit(const FitQuery& q, LookupTally& tally) const;  // ... into `tally`
-  void add_lookups(const LookupTally& t);                                   // a tally into stats()
+  void add_lookups(const LookupTally& t) const;                             // a tally into stats()
   [[nodiscard]] float quality_of(EntryId id, const FitQuery& q) const;  // 0 if id is invalid
   [[nodiscard]] bool valid(EntryId id) const;
   [[nodiscard]] const CacheEntry* get(EntryId id) const;  // nullptr if invalid
@@ -205,7 +205,6 @@ class Cache {
   std::vector<ModelIndex> models_;  // indexed by model id (small, dense)
   std::uint64_t frame_ = 0;
   mutable CacheStats stats_;
-  void count_lookups(const LookupTally& t) const;
 };
 
 // --- inline: called for every object every frame (planner analysis and assignment).

@@ -110,9 +110,8 @@ bool RateWindow::allow(std::int64_t now_us) {
 }
 
 bool RateWindow::report_due(std::int64_t now_us) {
-  if (!refused_ || (reported_ && now_us - last_report_us_ < 1'000'000)) return false;
+  if (!refused_ || now_us < last_report_us_ + 1'000'000) return false;
   refused_ = false;
-  reported_ = true;
   last_report_us_ = now_us;
   return true;
 }

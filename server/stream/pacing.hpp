@@ -28,6 +28,7 @@
 
 #include <cstdint>
 #include <deque>
+#include <limits>
 #include <utility>
 #include <vector>
 
@@ -101,8 +102,7 @@ class RateWindow {
   std::size_t next_ = 0;                // the oldest (once full), overwritten next
   std::size_t count_ = 0;
   bool refused_ = false;  // since the last report
-  std::int64_t last_report_us_ = 0;
-  bool reported_ = false;
+  std::int64_t last_report_us_ = std::numeric_limits<std::int64_t>::min();  // none yet
 };
 
 // SPEC.md section 6: more than `budget` non-fatal errors within `window_us` closes the session;

@@ -10,9 +10,8 @@
 # on that range ("Tracer caught signal 11: addr=0x3820"). Mesa's driver allocates such a block
 # with malloc, so whether a GL test crashes depends on where the heap puts it, nearly the same
 # place run after run: on one build and machine the same test crashes again and again (CI: twice
-# in a row), and elsewhere never. Off, the block is still
-# scanned as what it is (a heap block reachable from the thread's DTV), so leaks are still found;
-# test_leak_scan.py checks both.
+# in a row), and elsewhere never. Off, the block is still scanned as what it is (a heap block
+# reachable from the thread's DTV), so leaks are still found; test_leak_scan.py checks both.
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:intercept_tls_get_addr=0
 export LSAN_OPTIONS="suppressions=${CANOPY_ROOT:?}/tests/sanitizers/lsan.supp:print_suppressions=0"
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1

@@ -130,8 +130,7 @@ class LeakScan(unittest.TestCase):
             near += 1
         self.assertTrue(misread, "no shift put the block at page + 16 in "
                         f"{MAX_TRIES} runs (shift: block) {tried}")
-        found = shift
-        print(f"\nshift {found} x {size} bytes puts the driver's TLS block at page + 16 "
+        print(f"\nshift {shift} x {size} bytes puts the driver's TLS block at page + 16 "
               f"({len(tried)} runs)", file=sys.stderr)
 
         # The runtime's default, on that layout: the test passes, then the scan dies.
@@ -142,9 +141,9 @@ class LeakScan(unittest.TestCase):
         # The suite's options at the same shift: the runtime records no TLS block at all, so it
         # has none to misread (where the heap puts a block also varies a little from run to run,
         # as other threads take the allocator's batches, so "none recorded" is the check).
-        heap, misread, rc, out = self.verbose_run(found, size, self.env)
-        self.assertFalse("__tls_get_addr:" in out, "the suite's options intercept __tls_get_addr")
-        self.assertFalse("Tracer caught signal" in out, out[-3000:])
+        _, _, rc, out = self.verbose_run(shift, size, self.env)
+        self.assertNotIn("__tls_get_addr:", out, "the suite's options intercept __tls_get_addr")
+        self.assertNotIn("Tracer caught signal", out, out[-3000:])
         self.assertIn("[  PASSED  ]", out)
         self.assertEqual(rc, 0, out[-3000:])
 
