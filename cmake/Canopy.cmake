@@ -22,6 +22,23 @@ endif()
 
 include(GoogleTest)
 
+# canopy_test_pch(): the one precompiled header that every test target reuses. GoogleTest and
+# nlohmann/json are then parsed once per build rather than once per test source: with GCC 12 that
+# is 2-3 s of a typical test source's 15 s. Tests still include what they use; the header only
+# makes it cheaper. Created on first use (it needs GTest, found after this file is included).
+function(canopy_test_pch)
+  if(TARGET canopy_test_pch)
+    return()
+  endif()
+  set(src ${CMAKE_BINARY_DIR}/canopy_test_pch.cpp)
+  if(NOT EXISTS ${src})
+    file(WRITE ${src} "// The translation unit that builds the tests' precompiled header.\n")
+  endif()
+  add_library(canopy_test_pch OBJECT ${src})
+  target_link_libraries(canopy_test_pch PRIVATE GTest::gtest nlohmann_json::nlohmann_json canopy_options)
+  target_precompile_headers(canopy_test_pch PRIVATE <gtest/gtest.h> <nlohmann/json.hpp>)
+endfunction()
+
 # canopy_test(NAME SOURCES... LIBS ...)
 #   NAME ending in _test   : needs nothing (label "unit")
 #   NAME ending in _gltest : needs an EGL context (label "gl")
@@ -39,6 +56,10 @@ function(canopy_test name)
   endif()
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main canopy_options)
+  canopy_test_pch()
+  target_precompile_headers(${name} REUSE_FROM canopy_test_pch)
+  # Say so (without failing) if a test's flags ever stop matching the header's.
+  target_compile_options(${name} PRIVATE -Winvalid-pch -Wno-error=invalid-pch)
   gtest_discover_tests(${name} PROPERTIES LABELS ${label} TIMEOUT ${T_TIMEOUT}
                        DISCOVERY_TIMEOUT 60 WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 endfunction()
