@@ -35,12 +35,15 @@ namespace {
 
 constexpr const char* kUsage =
     "usage: stream_measure PORT [--width W] [--height H] [--fps F] [--seconds S]\n"
-    "                           [--mode impostor|true] [--quality Q]\n"
+    "                           [--mode impostor|true] [--quality Q] [--still-every T]\n"
     "One scripted viewer against a canopy-server already listening on 127.0.0.1:PORT: a camera\n"
     "orbiting slowly around the spawn point (60 messages/s), every frame acked. After a 2 s\n"
     "warm-up it measures S seconds (default 10) and prints one JSON object: frames/s received,\n"
     "render + readback and encode per frame (from the frame headers), server-side latency\n"
     "(camera received -> frame sent) and the server's render breakdown from /metrics.\n"
+    "--still-every T: every T seconds the camera holds still for 0.5 s (the server sends its\n"
+    "refined still frame); the report then adds `after_still`, the render time and latency of\n"
+    "the first moving frame after each still frame (frames/s then counts the pauses too).\n"
     "Defaults: 800x600, 30 FPS target, impostor mode, JPEG quality 80.\n"
     "Exit codes: 0 ok, 1 no server or the session failed, 2 bad usage.\n";
 
@@ -76,7 +79,7 @@ int main(int argc, char** argv) {
     return usage_error(std::string("PORT must be an integer in 1..65535, got '") + argv[1] + "'");
   const int port = int(port_d);
   int w = 800, h = 600, quality = 80;
-  double fps = 30, seconds = 10;
+  double fps = 30, seconds = 10, still_every = 0;
   std::string mode = "impostor";
   for (int i = 2; i < argc; i += 2) {
     const std::string k = argv[i];
@@ -102,6 +105,9 @@ int main(int argc, char** argv) {
     } else if (k == "--seconds") {
       if (!num(0.1, 86400)) return 2;
       seconds = x;
+    } else if (k == "--still-every") {
+      if (!num(1, 3600)) return 2;
+      still_every = x;
     } else if (k == "--quality") {
       if (!num(1, 100)) return 2;
       quality = int(x);
@@ -139,6 +145,8 @@ int main(int argc, char** argv) {
   ws.send_text(proto::serialize(proto::ClientMessage{st}));
 
   std::vector<double> render_ms, encode_ms, latency_ms, bytes;
+  std::vector<double> after_still_render_ms, after_still_latency_ms;
+  bool refined_seen = false;  // a refined frame came; the next moving one is "after still"
   std::vector<nlohmann::json> stats;
   std::uint32_t seq = 0;
   const auto start = Clock::now();
@@ -149,8 +157,15 @@ int main(int argc, char** argv) {
   const proto::CameraPose spawn = welcome.spawn;
   while (Clock::now() - start < std::chrono::duration<double>(seconds + 2)) {
     const auto now = Clock::now();
+    const double wall_t = std::chrono::duration<double>(now - start).count();
+    // The camera moves on from where it stopped: its path's time leaves out the pauses.
+    const double t = still_every > 0
+                         ? wall_t - 0.5 * std::floor(wall_t / still_every) -
+                               std::max(0.0, std::fmod(wall_t, still_every) - (still_every - 0.5))
+                         : wall_t;
+    const bool holding = still_every > 0 && std::fmod(wall_t, still_every) >= still_every - 0.5;
+    if (holding && now >= next_cam) next_cam += std::chrono::microseconds(16667);  // no message
     if (now >= next_cam) {  // a camera orbiting slowly around the spawn point, 60 messages/s
-      const double t = std::chrono::duration<double>(now - start).count();
       proto::Camera c;
       c.seq = ++seq;
       c.pose = spawn;
@@ -176,7 +191,15 @@ int main(int argc, char** argv) {
     if (Clock::now() < warmup) continue;
     if (frames == 0) measure_start = Clock::now();
     ++frames;
-    refined += (fh.flags & proto::kFlagRefined) ? 1 : 0;
+    const bool is_refined = (fh.flags & proto::kFlagRefined) != 0;
+    refined += is_refined ? 1 : 0;
+    if (is_refined) {
+      refined_seen = true;
+    } else if (refined_seen) {
+      refined_seen = false;
+      after_still_render_ms.push_back(fh.render_us / 1000.0);
+      after_still_latency_ms.push_back(double(fh.send_us - fh.recv_us) / 1000.0);
+    }
     render_ms.push_back(fh.render_us / 1000.0);
     encode_ms.push_back(fh.encode_us / 1000.0);
     latency_ms.push_back(double(fh.send_us - fh.recv_us) / 1000.0);
@@ -196,6 +219,11 @@ int main(int argc, char** argv) {
   j["encode_ms"] = {{"mean", mean(encode_ms)}, {"p50", pct(encode_ms, 0.5)}, {"p95", pct(encode_ms, 0.95)}};
   j["latency_ms"] = {{"mean", mean(latency_ms)}, {"p50", pct(latency_ms, 0.5)}, {"p95", pct(latency_ms, 0.95)}};
   j["frame_kib_mean"] = mean(bytes) / 1024.0;
+  if (still_every > 0)
+    j["after_still"] = {{"frames", after_still_render_ms.size()},
+                        {"render_readback_ms_mean", mean(after_still_render_ms)},
+                        {"latency_ms_mean", mean(after_still_latency_ms)},
+                        {"render_readback_ms_all_mean", mean(render_ms)}};
   j["camera_messages"] = seq;
   if (!stats.empty()) j["last_stats"] = stats.back();
   // The server's own breakdown of render + readback, mean per frame over its whole run (the
