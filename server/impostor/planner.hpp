@@ -28,11 +28,11 @@
 //   the plan does not see, such as the caller's readback, is absorbed and the mean frame time
 //   converges on the budget; debt up to debt_max_fraction*budget, at most
 //   carry_max_fraction*budget of it from one frame; none at all into a frame marked
-//   new_schedule). Objects on a re-rendered impostor switch
-//   to the new one when it fits them better. Objects with no usable impostor that were not baked
-//   are drawn true at their coarsest LOD (`fallback`). GREMM then spends what the bakes left of the
-//   free time (spare_true_fraction of it) on drawing the non-critical objects in view that gain
-//   most quality per millisecond true (at their best LOD) instead of as impostors (`spare_true`;
+//   new_schedule). Objects on a re-rendered impostor switch to the new one when it fits them
+//   better. Objects with no usable impostor that were not baked are drawn true at their
+//   coarsest LOD (`fallback`). GREMM then spends what the bakes left of the free time
+//   (spare_true_fraction of it) on drawing the non-critical objects in view that gain most
+//   quality per millisecond true (at their best LOD) instead of as impostors (`spare_true`;
 //   those drawn so last frame get a spare_true_keep bonus against churn).
 //   Config::planner selects the baselines instead: `threshold` (Schaufler 1995: bake for every
 //   object whose error 1-q exceeds threshold_error, no budget) and `roundrobin` (a fixed
