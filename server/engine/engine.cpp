@@ -360,7 +360,6 @@ FrameStats Engine::render(View& view, const FrameRequest& req, const gl::Framebu
     in.budget_ms = 1000.0f / std::max(0.1f, req.target_fps);
     in.objects = objects_;
     in.last_frame_ms = req.last_frame_ms;
-    in.new_schedule = req.new_schedule;
     device_->bake_cpu_ms = 0;
     device_->bakes = 0;
     device_->timer = view.timer_.get();

@@ -58,7 +58,6 @@ struct FrameRequest {
   // frustum, impostors chosen for it: the camera moves little within one frame). The time
   // from the newest camera to the finished frame is then the drawing only.
   std::function<bool(scene::Camera&)> refresh_camera;
-  bool new_schedule = false;  // carry no time into this frame (impostor::FrameInput::new_schedule)
 };
 
 struct FrameStats {

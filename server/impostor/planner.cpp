@@ -779,7 +779,7 @@ void Planner::assign() {
 }
 
 float Planner::carry_in(const FrameInput& in, float budget) const {
-  if (!has_prev_ || in.new_schedule) return 0.0f;
+  if (!has_prev_) return 0.0f;
   const float max_carry = cfg_.carry_max_fraction * budget;
   if (std::isfinite(in.last_frame_ms) && in.last_frame_ms > 0.0f) {
     // An integrator: the carry the last frame was given, plus what it saved (or overran)

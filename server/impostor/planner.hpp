@@ -27,12 +27,11 @@
 //   last frame (budget + its carry) minus the time it took: an integrator, so a steady cost
 //   the plan does not see, such as the caller's readback, is absorbed and the mean frame time
 //   converges on the budget; debt up to debt_max_fraction*budget, at most
-//   carry_max_fraction*budget of it from one frame; none at all into a frame marked
-//   new_schedule). Objects on a re-rendered impostor switch to the new one when it fits them
-//   better. Objects with no usable impostor that were not baked are drawn true at their
-//   coarsest LOD (`fallback`). GREMM then spends what the bakes left of the free time
-//   (spare_true_fraction of it) on drawing the non-critical objects in view that gain most
-//   quality per millisecond true (at their best LOD) instead of as impostors (`spare_true`;
+//   carry_max_fraction*budget of it from one frame). Objects on a re-rendered impostor switch
+//   to the new one when it fits them better. Objects with no usable impostor that were not baked
+//   are drawn true at their coarsest LOD (`fallback`). GREMM then spends what the bakes left of the
+//   free time (spare_true_fraction of it) on drawing the non-critical objects in view that gain
+//   most quality per millisecond true (at their best LOD) instead of as impostors (`spare_true`;
 //   those drawn so last frame get a spare_true_keep bonus against churn).
 //   Config::planner selects the baselines instead: `threshold` (Schaufler 1995: bake for every
 //   object whose error 1-q exceeds threshold_error, no budget) and `roundrobin` (a fixed
@@ -76,10 +75,6 @@ struct FrameInput {
   float budget_ms = 0.0f;  // frame budget, e.g. 1000 / target FPS
   std::span<const VisibleObject> objects;
   float last_frame_ms = 0.0f;  // measured work time of the previous frame (0 = unknown)
-  // The caller's frame schedule starts afresh with this frame (the stream's first moving frame
-  // after its still frame): nothing is carried into it, neither savings (no long first frame)
-  // nor debt.
-  bool new_schedule = false;
 };
 
 enum class Kind : std::uint8_t { none, true_geometry, impostor };

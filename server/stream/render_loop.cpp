@@ -41,8 +41,7 @@ std::uint32_t clamp_u32(double v) { return v <= 0 ? 0u : v >= 4e9 ? 4000000000u 
 struct ViewState {
   engine::View view;
   float last_frame_ms = 0.0f;
-  scene::Camera last_good;    // the last pose that passed finite_camera
-  bool last_refined = false;  // the view's previous frame was the still (refined) frame
+  scene::Camera last_good;  // the last pose that passed finite_camera
 };
 
 }  // namespace
@@ -183,10 +182,6 @@ void RenderLoop::render_main() {
     // The still frame is off the schedule, so it owes nothing: without the last frame's time
     // the planner carries only unspent time into it, not the moving frames' debt.
     req.last_frame_ms = refined ? 0.0f : vit->second.last_frame_ms;
-    // The first moving frame after the still frame carries nothing in: the still frame's doubled
-    // budget would otherwise hand it up to half a budget of savings, a long first frame just
-    // when the viewer starts to move again. (Debt is not carried past the still frame either.)
-    req.new_schedule = !refined && vit->second.last_refined;
     // Late latching: a camera that arrived while the frame was planned and baked is the one it
     // is drawn from (and echoes), so its latency counts the drawing only.
     req.refresh_camera = [&](scene::Camera& cam) {
@@ -216,7 +211,6 @@ void RenderLoop::render_main() {
     parts.floor_bound = st.floor_bound;
     metrics_.render_parts(parts);
     vit->second.last_frame_ms = float(job.render_ms);
-    vit->second.last_refined = refined;
     const impostor::MetricsReport m = vit->second.view.metrics();
     {
       std::lock_guard lock(best->mu);

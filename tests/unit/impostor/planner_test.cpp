@@ -179,28 +179,6 @@ TEST(ImpostorPlanner, DebtIsBoundedByDebtMaxAndSavingsByCarryMax) {
   EXPECT_LE(still.carry_in_ms, 0.5f * 10.0f);
 }
 
-TEST(ImpostorPlanner, ANewScheduleCarriesNothingIn) {
-  // The stream's first moving frame after its still frame: neither the savings (a long first
-  // frame) nor the debt come along. The carry then integrates from zero again.
-  RecordingDevice dev;
-  Planner planner(quiet_config());
-  const auto objs = row_of_ten();
-  planner.plan(input(camera_at({0, 0, 0}), objs, 10.0f), dev);
-  FrameInput in = input(camera_at({0, 0, 0}), objs, 10.0f, 16.0);
-  in.last_frame_ms = 6.0f;  // 4 under: savings
-  EXPECT_NEAR(planner.plan(in, dev).carry_in_ms, 4.0f, 1e-5f);
-  in.new_schedule = true;
-  EXPECT_EQ(planner.plan(in, dev).carry_in_ms, 0.0f);
-  in.new_schedule = false;
-  in.last_frame_ms = 14.0f;  // 4 over: debt, from zero
-  EXPECT_NEAR(planner.plan(in, dev).carry_in_ms, -4.0f, 1e-5f);
-  EXPECT_NEAR(planner.plan(in, dev).carry_in_ms, -8.0f, 1e-5f);
-  in.new_schedule = true;
-  EXPECT_EQ(planner.plan(in, dev).carry_in_ms, 0.0f);
-  in.new_schedule = false;  // and on from zero
-  EXPECT_NEAR(planner.plan(in, dev).carry_in_ms, -4.0f, 1e-5f);
-}
-
 TEST(ImpostorPlanner, ASteadyUnplannedCostIsAbsorbedByTheCarry) {
   // The caller spends 3 ms per frame that the plan never sees (a readback): with the carry
   // taken against the time allotted, the allotment settles at budget - 3 and the measured
