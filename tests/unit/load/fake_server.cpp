@@ -135,8 +135,10 @@ struct FakeServer::Impl {
     std::vector<unsigned char> buf(LWS_PRE + p::kFrameHeaderSize + j.size());
     p::encode_frame_header(h, buf.data() + LWS_PRE);
     std::memcpy(buf.data() + LWS_PRE + p::kFrameHeaderSize, j.data(), j.size());
-    lws_write(wsi, buf.data() + LWS_PRE, p::kFrameHeaderSize + j.size(), LWS_WRITE_BINARY);
+    // Counted before the write: once written, the client may count the frame and the test read
+    // frames_sent() before this thread gets on (seen under asan: 180 sent against 181 received).
     ++owner->frames_sent_;
+    lws_write(wsi, buf.data() + LWS_PRE, p::kFrameHeaderSize + j.size(), LWS_WRITE_BINARY);
     ++c.in_flight;
     ++c.sent;
     c.next_frame_ms += 1000.0 / c.fps;
