@@ -157,23 +157,25 @@ int main(int argc, char** argv) {
   const proto::CameraPose spawn = welcome.spawn;
   while (Clock::now() - start < std::chrono::duration<double>(seconds + 2)) {
     const auto now = Clock::now();
-    const double wall_t = std::chrono::duration<double>(now - start).count();
-    // The camera moves on from where it stopped: its path's time leaves out the pauses.
-    const double t = still_every > 0
-                         ? wall_t - 0.5 * std::floor(wall_t / still_every) -
-                               std::max(0.0, std::fmod(wall_t, still_every) - (still_every - 0.5))
-                         : wall_t;
-    const bool holding = still_every > 0 && std::fmod(wall_t, still_every) >= still_every - 0.5;
-    if (holding && now >= next_cam) next_cam += std::chrono::microseconds(16667);  // no message
     if (now >= next_cam) {  // a camera orbiting slowly around the spawn point, 60 messages/s
-      proto::Camera c;
-      c.seq = ++seq;
-      c.pose = spawn;
-      c.pose.pos[0] += 10.0 * std::sin(0.3 * t);
-      c.pose.pos[2] -= 3.0 * t;
-      c.pose.yaw = proto::normalize_yaw(spawn.yaw + 20.0 * std::sin(0.5 * t));
-      ws.send_text(proto::serialize(proto::ClientMessage{c}));
       next_cam += std::chrono::microseconds(16667);
+      // With --still-every, the last 0.5 s of each period sends nothing, and the path's time
+      // leaves the pauses out, so the camera moves on from where it stopped.
+      double t = std::chrono::duration<double>(now - start).count();
+      bool hold = false;
+      if (still_every > 0) {
+        hold = std::fmod(t, still_every) >= still_every - 0.5;
+        t -= 0.5 * std::floor(t / still_every);
+      }
+      if (!hold) {
+        proto::Camera c;
+        c.seq = ++seq;
+        c.pose = spawn;
+        c.pose.pos[0] += 10.0 * std::sin(0.3 * t);
+        c.pose.pos[2] -= 3.0 * t;
+        c.pose.yaw = proto::normalize_yaw(spawn.yaw + 20.0 * std::sin(0.5 * t));
+        ws.send_text(proto::serialize(proto::ClientMessage{c}));
+      }
     }
     const int wait = int(std::max<long long>(0, std::chrono::duration_cast<std::chrono::milliseconds>(next_cam - Clock::now()).count()));
     auto m = ws.recv(std::max(1, wait));
@@ -193,16 +195,16 @@ int main(int argc, char** argv) {
     ++frames;
     const bool is_refined = (fh.flags & proto::kFlagRefined) != 0;
     refined += is_refined ? 1 : 0;
+    render_ms.push_back(fh.render_us / 1000.0);
+    encode_ms.push_back(fh.encode_us / 1000.0);
+    latency_ms.push_back(double(fh.send_us - fh.recv_us) / 1000.0);
     if (is_refined) {
       refined_seen = true;
     } else if (refined_seen) {
       refined_seen = false;
-      after_still_render_ms.push_back(fh.render_us / 1000.0);
-      after_still_latency_ms.push_back(double(fh.send_us - fh.recv_us) / 1000.0);
+      after_still_render_ms.push_back(render_ms.back());
+      after_still_latency_ms.push_back(latency_ms.back());
     }
-    render_ms.push_back(fh.render_us / 1000.0);
-    encode_ms.push_back(fh.encode_us / 1000.0);
-    latency_ms.push_back(double(fh.send_us - fh.recv_us) / 1000.0);
     bytes.push_back(double(m.data.size()));
   }
   const double secs = std::chrono::duration<double>(Clock::now() - measure_start).count();
@@ -222,8 +224,7 @@ int main(int argc, char** argv) {
   if (still_every > 0)
     j["after_still"] = {{"frames", after_still_render_ms.size()},
                         {"render_readback_ms_mean", mean(after_still_render_ms)},
-                        {"latency_ms_mean", mean(after_still_latency_ms)},
-                        {"render_readback_ms_all_mean", mean(render_ms)}};
+                        {"latency_ms_mean", mean(after_still_latency_ms)}};
   j["camera_messages"] = seq;
   if (!stats.empty()) j["last_stats"] = stats.back();
   // The server's own breakdown of render + readback, mean per frame over its whole run (the
