@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
 # loopback-lb.sh: two canopy-server replicas behind Debian's nginx running the shipped
 # deploy/nginx/canopy.conf (rendered by deploy/nginx/render.sh), all on 127.0.0.1; canopy-load
-# drives 8 clients through nginx; one replica is stopped mid-run.
+# drives 8 clients through nginx, 4 per replica; one replica is stopped mid-run. Like browsers,
+# which get the route cookie with GET / and send it with /ws, each group of 4 sends a route
+# cookie, one that nginx hashes to its replica: random routes would put all 8 clients on one
+# replica in about 1 run of 128.
 #
 #   tests/deploy/loopback-lb.sh            (binaries from build/bin; CANOPY_BIN=DIR to change)
 #
@@ -28,7 +31,7 @@ gap_max=${GAP_MAX:-5}
 stop_signal=${STOP_SIGNAL:-TERM}   # TERM: graceful (1001, exit 0); KILL: a crash (1006)
 art=$repo/tests/artifacts/deploy-loopback
 mkdir -p "$art"
-rm -f "$art"/*.log "$art"/report.json
+rm -f "$art"/*.log "$art"/report*.json
 
 passed=0 failed=0
 ok() { passed=$((passed + 1)); echo "ok   - $*"; }
@@ -155,13 +158,31 @@ done
 check "a route cookie sticks to one backend (4 cookies x 6 requests)" test "$sticky" -eq 1
 check "cookie-less requests spread over both backends" test "$(caps_of "" 24 | wc -w)" -eq 2
 
-# --- 8 clients through nginx; backend B stopped mid-run ------------------------------------------
+# --- 8 clients through nginx, 4 routed to each backend; backend B stopped mid-run ----------------
+route_to() {  # route_to CAPACITY -> a route cookie value that nginx sends to that backend
+  local c
+  for i in $(seq 1 64); do
+    c=route$i
+    [ "$(caps_of "$c" 1)" = "$1 " ] && { echo "$c"; return 0; }
+  done
+  return 1
+}
+route_a=$(route_to 8) || die "no route cookie of 64 tried reaches backend a"
+route_b=$(route_to 9) || die "no route cookie of 64 tried reaches backend b"
+echo "     route cookies: a=$route_a b=$route_b"
 total_a0=$(metric "$port_a" canopy_sessions_total)
-"$bin/canopy-load" --url "ws://127.0.0.1:$lb_port/ws" --clients "$clients" --duration "$duration" \
-  --width 320 --height 240 --fps "$fps" --path orbit --reconnect --quiet \
-  --report "$tmp/report.json" >"$tmp/load.log" 2>&1 &
-load_pid=$!
-pids+=($load_pid)
+declare -A load_pid
+seed=1
+for g in a b; do
+  route=route_$g
+  "$bin/canopy-load" --url "ws://127.0.0.1:$lb_port/ws" --clients $((clients / 2)) \
+    --duration "$duration" --width 320 --height 240 --fps "$fps" --path orbit --reconnect \
+    --quiet --cookie "canopy_route=${!route}" --seed "$seed" \
+    --report "$tmp/report-$g.json" >"$tmp/load-$g.log" 2>&1 &
+  load_pid[$g]=$!
+  pids+=($!)
+  seed=$((seed + 100))
+done
 
 # Wait until all clients are in (up to kill_at seconds), then look at both backends.
 sa=0 sb=0
@@ -172,8 +193,8 @@ for _ in $(seq 1 $((kill_at * 10))); do
 done
 echo "     sessions before the stop: a=$sa b=$sb"
 check "all $clients clients connected through nginx (a=$sa + b=$sb)" test $((${sa:-0} + ${sb:-0})) -eq "$clients"
-check "backend a served sessions (canopy_sessions=$sa)" test "${sa:-0}" -gt 0
-check "backend b served sessions (canopy_sessions=$sb)" test "${sb:-0}" -gt 0
+check "a's route cookie took its clients to backend a (canopy_sessions=$sa)" test "${sa:-0}" -eq $((clients / 2))
+check "b's route cookie took its clients to backend b (canopy_sessions=$sb)" test "${sb:-0}" -eq $((clients / 2))
 sleep 2
 frames_a=$(metric "$port_a" canopy_frames_sent_total)
 frames_b=$(metric "$port_b" canopy_frames_sent_total)
@@ -206,12 +227,16 @@ total_a1=$(metric "$port_a" canopy_sessions_total)
 check "backend a accepted the $moved moved sessions (sessions_total $total_a0 -> $total_a1)" \
   test $((total_a1 - total_a0)) -ge $((clients))
 
-if ! timeout $((duration + 40)) tail --pid="$load_pid" -f /dev/null; then
-  die "canopy-load did not finish in time"
-fi
-load_rc=0
-wait "$load_pid" || load_rc=$?
-check "canopy-load exited 0 (rc=$load_rc; log: $art/load.log)" test "$load_rc" -eq 0
+for g in a b; do
+  if ! timeout $((duration + 40)) tail --pid="${load_pid[$g]}" -f /dev/null; then
+    die "canopy-load of group $g did not finish in time"
+  fi
+done
+for g in a b; do
+  load_rc=0
+  wait "${load_pid[$g]}" || load_rc=$?
+  check "canopy-load of group $g exited 0 (rc=$load_rc; log: $art/load-$g.log)" test "$load_rc" -eq 0
+done
 code_free=""
 for _ in $(seq 1 30); do
   code_free=$(curl -sS --max-time 3 -o /dev/null -w '%{http_code}' "http://127.0.0.1:$port_a/healthz" || true)
@@ -219,25 +244,31 @@ for _ in $(seq 1 30); do
   sleep 0.1
 done
 check "after the run backend a is ready again (/healthz $code_free)" test "$code_free" = 200
-cp "$tmp/report.json" "$art/report.json" 2>/dev/null || true
+cp "$tmp"/report-?.json "$art"/ 2>/dev/null || true
 
 # --- the report: frames, reconnects, gaps -----------------------------------------------------------
-verdicts=$(python3 - "$tmp/report.json" "$clients" "$moved" "$gap_max" "$stop_signal" <<'PY'
+verdicts=$(python3 - "$tmp" "$clients" "$moved" "$gap_max" "$stop_signal" <<'PY'
 import json, sys
-report, clients, moved, gap_max = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), float(sys.argv[4])
+tmp, clients, moved, gap_max = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), float(sys.argv[4])
 code = 1001 if sys.argv[5] == "TERM" else 1006
-step = json.load(open(report))["steps"][0]
-cs = step["per_client"] if "per_client" in step else step["clients"]
-dur = float(step["duration_s"])
+cs, dur = [], 0.0
+for g in "ab":  # one report per group; ids become a0..a3, b0..b3
+    step = json.load(open(f"{tmp}/report-{g}.json"))["steps"][0]
+    for c in step["per_client"] if "per_client" in step else step["clients"]:
+        cs.append(dict(c, id=f"{g}{c['id']}", group=g))
+    dur = max(dur, float(step["duration_s"]))
+total = sum(c["frames"] for c in cs)
 def line(ok, what): print(("ok " if ok else "FAIL ") + what)
-line(len(cs) == clients, f"report has {len(cs)} clients (want {clients})")
+line(len(cs) == clients, f"reports have {len(cs)} clients (want {clients})")
 no_frames = [c["id"] for c in cs if c["frames"] <= 0]
 line(not no_frames, f"every client got frames (none: {no_frames or '-'}; "
-     f"min {min(c['frames'] for c in cs)}, total {step['totals']['frames']})")
+     f"min {min(c['frames'] for c in cs)}, total {total})")
 errs = {c["id"]: c["errors"] for c in cs if c["errors"]}
 line(not errs, f"no client errors ({errs or 'none'})")
 recon = [c for c in cs if c["reconnects"] > 0]
-line(len(recon) == moved, f"{len(recon)} clients reconnected (want the {moved} that were on b)")
+line(len(recon) == moved and all(c["group"] == "b" for c in recon),
+     f"{len(recon)} clients reconnected ({[c['id'] for c in recon] or '-'}; "
+     f"want the {moved} of group b)")
 line(all(code in c.get("close_codes", []) for c in recon),
      f"each reconnected client saw close code {code} from the stopped backend")
 gap_key = next((k for k in ("max_gap_s", "longest_gap_s", "max_frame_gap_s") if k in cs[0]), None)
@@ -249,10 +280,10 @@ else:
     worst = max(dur - float(c["connected_s"]) for c in cs)
     line(worst <= gap_max, f"longest time disconnected {worst:.2f} s <= {gap_max} s "
          f"(duration - connected_s; the report has no per-client frame gap)")
-    slow = [c["id"] for c in cs if c["frames"] < 0.5 * step["totals"]["frames"] / clients]
+    slow = [c["id"] for c in cs if c["frames"] < 0.5 * total / clients]
     line(not slow, f"no client far behind the others in frames (below half the mean: {slow or '-'})")
 PY
-) || verdicts="FAIL could not read $tmp/report.json"
+) || verdicts="FAIL could not read $tmp/report-a.json and report-b.json"
 while IFS= read -r v; do
   case "$v" in
     "ok "*) ok "${v#ok }" ;;

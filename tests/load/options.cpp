@@ -13,9 +13,9 @@ namespace canopy::load {
 
 namespace {
 
-const std::set<std::string> kValued = {"url",   "clients", "duration", "path",  "fps",
-                                        "camera-rate", "width", "height", "sweep", "token",
-                                        "report", "plot",   "seed"};
+const std::set<std::string> kValued = {"url",         "clients", "duration", "path",  "fps",
+                                       "camera-rate", "width",   "height",   "sweep", "token",
+                                       "report",      "plot",    "seed",     "cookie"};
 const std::set<std::string> kFlags = {"verify", "reconnect", "quiet", "help"};
 
 bool parse_double(const std::string& s, double& out) {
@@ -89,6 +89,18 @@ std::string parse_path(const std::string& v, Options& o) {
   return "";
 }
 
+// A Cookie header value: name=value pairs, visible ASCII and spaces only (no CR/LF, so it
+// cannot end the header), at most kMaxCookieBytes.
+std::string check_cookie(const std::string& v) {
+  if (v.empty() || v.find('=') == std::string::npos)
+    return "--cookie must look like NAME=VALUE[; NAME2=VALUE2], got '" + v + "'";
+  if (v.size() > kMaxCookieBytes)
+    return "--cookie is longer than " + std::to_string(kMaxCookieBytes) + " bytes";
+  for (const char c : v)
+    if (c < 0x20 || c > 0x7e) return "--cookie may hold only visible ASCII characters and spaces";
+  return "";
+}
+
 struct Numbers {
   const std::map<std::string, std::string>& kv;
   std::string error;
@@ -135,6 +147,10 @@ std::string fill(const std::map<std::string, std::string>& kv, Options& o) {
   if (kv.count("token")) o.token = kv.at("token");
   if (o.token.size() > p::kMaxTokenBytes) return "--token is longer than 1024 bytes";
   if (kv.count("plot")) o.plot = kv.at("plot");
+  if (kv.count("cookie")) {
+    o.cookie = kv.at("cookie");
+    if (std::string e = check_cookie(o.cookie); !e.empty()) return e;
+  }
   return "";
 }
 
@@ -200,7 +216,7 @@ std::string help_text() {
   return "usage: canopy-load --url ws://HOST:PORT/ws --clients N --duration S --report FILE.json\n"
          "                   [--path flythrough|orbit|random|FILE] [--fps F] [--camera-rate R]\n"
          "                   [--width W --height H] [--verify] [--reconnect] [--sweep 1,2,4,8]\n"
-         "                   [--plot FILE.png] [--token T] [--seed N] [--quiet]\n"
+         "                   [--plot FILE.png] [--token T] [--cookie C] [--seed N] [--quiet]\n"
          "Scripted camera clients (protocol canopy.v1), all in one process.\n"
          "  --url URL         server WebSocket endpoint, ws:// only\n"
          "  --clients N       concurrent sessions (1..10000)\n"
@@ -215,6 +231,8 @@ std::string help_text() {
          "  --sweep LIST      one step per client count; capacity table + PNG plot\n"
          "  --plot FILE       PNG for --sweep (default: REPORT-capacity.png)\n"
          "  --token T         access token (URL query and hello)\n"
+         "  --cookie C        Cookie header of every handshake, as a browser sends after GET /\n"
+         "                    (e.g. a load balancer's route: canopy_route=abc)\n"
          "  --seed N          base seed; client i uses seed N+i and its own phase (default 1)\n"
          "  --report FILE     JSON report (required)\n"
          "  --quiet           no progress line\n"

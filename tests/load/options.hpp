@@ -3,6 +3,7 @@
 // flags are errors. Values, any thread.
 #pragma once
 
+#include <cstddef>
 #include <string>
 #include <vector>
 
@@ -12,6 +13,7 @@ inline constexpr int kExitOk = 0;
 inline constexpr int kExitFailure = 1;  // a client saw an error or got no frames
 inline constexpr int kExitUsage = 2;
 inline constexpr int kExitIo = 3;       // report / plot not writable, keyframe file unreadable
+inline constexpr std::size_t kMaxCookieBytes = 1024;  // fits lws's 4 KiB handshake buffer
 
 struct Url {
   std::string host;
@@ -38,6 +40,7 @@ struct Options {
   bool reconnect = false;
   std::vector<int> sweep;     // client counts; empty: one step with `clients`
   std::string token;
+  std::string cookie;         // Cookie header sent with every handshake; "": none
   std::string report;         // JSON report path (required)
   std::string plot;           // sweep PNG; "": <report without .json>-capacity.png
   unsigned long long seed = 1;

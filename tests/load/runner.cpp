@@ -341,6 +341,20 @@ void send_settings(Session& s, const p::Limits& limits) {
   send_control(s, st);
 }
 
+// --cookie: one Cookie header in the upgrade request (a route cookie keeps a client on one
+// load-balanced replica, as a browser's does). -1 (fail the connect) if it does not fit.
+int append_cookie(Session& s, lws* wsi, void* in, std::size_t len) {
+  const std::string& cookie = s.engine->options->cookie;
+  if (cookie.empty()) return 0;
+  auto** p = static_cast<unsigned char**>(in);
+  unsigned char* end = *p + len;
+  return lws_add_http_header_by_token(wsi, WSI_TOKEN_HTTP_COOKIE,
+                                      reinterpret_cast<const unsigned char*>(cookie.data()),
+                                      static_cast<int>(cookie.size()), p, end)
+             ? -1
+             : 0;
+}
+
 int callback(lws* wsi, lws_callback_reasons reason, void*, void* in, std::size_t len) {
   auto* s = static_cast<Session*>(lws_get_opaque_user_data(wsi));
   if (!s) return 0;
@@ -352,6 +366,8 @@ int callback(lws* wsi, lws_callback_reasons reason, void*, void* in, std::size_t
       s->connecting = false;
       on_established(*s);
       return 0;
+    case LWS_CALLBACK_CLIENT_APPEND_HANDSHAKE_HEADER:
+      return append_cookie(*s, wsi, in, len);
     case LWS_CALLBACK_CLIENT_RECEIVE: on_receive(*s, wsi, in, len); return 0;
     case LWS_CALLBACK_CLIENT_WRITEABLE: return write_one(*s, wsi);
     case LWS_CALLBACK_WS_PEER_INITIATED_CLOSE:

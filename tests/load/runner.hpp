@@ -1,13 +1,14 @@
 // The canopy-load client loop: N protocol v1 sessions on one libwebsockets context, driven on
 // the calling thread until the step's duration is over, then closed with 1000.
 //
-// Per session: connect (subprotocol canopy.v1, token in the URL query and hello), hello; after
-// `welcome` settings {target_fps, width, height} (narrowed into welcome.limits), a camera message every 1/camera_rate
-// seconds along its CameraScript (only the newest unsent camera is kept: a stalled socket never
-// queues a backlog); an ack for every binary frame; --verify decodes each JPEG.
-// Counted as errors: server `error` messages, unparsable server messages, invalid frame
-// headers, failed verification, failed connects and drops (the last two only without
-// --reconnect; with it a drop reconnects with exponential backoff, 0.25 s doubling to 5 s).
+// Per session: connect (subprotocol canopy.v1, token in the URL query and hello, --cookie as
+// the handshake's Cookie header), hello; after `welcome` settings {target_fps, width, height}
+// (narrowed into welcome.limits), a camera message every 1/camera_rate seconds along its
+// CameraScript (only the newest unsent camera is kept: a stalled socket never queues a
+// backlog); an ack for every binary frame; --verify decodes each JPEG. Counted as errors:
+// server `error` messages, unparsable server messages, invalid frame headers, failed
+// verification, failed connects and drops (the last two only without --reconnect; with it a
+// drop reconnects with exponential backoff, 0.25 s doubling to 5 s).
 #pragma once
 
 #include <cstdint>

@@ -152,6 +152,18 @@ struct FakeServer::Impl {
 
   int callback(lws* wsi, lws_callback_reasons reason, void* in, std::size_t len) {
     switch (reason) {
+      case LWS_CALLBACK_FILTER_PROTOCOL_CONNECTION: {
+        std::string cookie;
+        const int n = lws_hdr_total_length(wsi, WSI_TOKEN_HTTP_COOKIE);
+        if (n > 0) {
+          cookie.resize(static_cast<std::size_t>(n) + 1);
+          const int got = lws_hdr_copy(wsi, cookie.data(), n + 1, WSI_TOKEN_HTTP_COOKIE);
+          cookie.resize(got > 0 ? static_cast<std::size_t>(got) : 0);
+        }
+        std::lock_guard<std::mutex> lock(owner->cookie_mutex_);
+        owner->last_cookie_ = cookie;
+        return 0;
+      }
       case LWS_CALLBACK_ESTABLISHED:
         conns[wsi] = Conn{};
         ++owner->connections_;

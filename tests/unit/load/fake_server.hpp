@@ -7,6 +7,8 @@
 #include <atomic>
 #include <cstdint>
 #include <memory>
+#include <mutex>
+#include <string>
 #include <thread>
 
 namespace canopy::load::testing {
@@ -28,6 +30,11 @@ class FakeServer {
   std::uint64_t cameras_received() const { return cameras_.load(); }
   std::uint64_t acks_received() const { return acks_.load(); }
   std::uint64_t connections() const { return connections_.load(); }
+  // The Cookie header of the latest WebSocket upgrade ("" when it had none).
+  std::string last_cookie() const {
+    std::lock_guard<std::mutex> lock(cookie_mutex_);
+    return last_cookie_;
+  }
 
   struct Impl;
 
@@ -36,6 +43,8 @@ class FakeServer {
   std::thread thread_;
   int port_ = 0;
   std::atomic<std::uint64_t> frames_sent_{0}, cameras_{0}, acks_{0}, connections_{0};
+  mutable std::mutex cookie_mutex_;
+  std::string last_cookie_;  // cookie_mutex_
   friend struct Impl;
 };
 

@@ -39,8 +39,9 @@ TEST(Url, RejectsOtherSchemesAndBadPorts) {
 }
 
 TEST(Options, FullCommandLine) {
-  const auto r = cl::parse_args(with({"--path", "orbit", "--fps", "20", "--width", "320", "--height=240",
-                                      "--verify", "--reconnect", "--token", "a b", "--seed", "9"}));
+  const auto r = cl::parse_args(
+      with({"--path", "orbit", "--fps", "20", "--width", "320", "--height=240", "--verify",
+            "--reconnect", "--token", "a b", "--seed", "9", "--cookie", "canopy_route=ab; x=1"}));
   ASSERT_TRUE(r.ok()) << r.error;
   const cl::Options& o = r.options;
   EXPECT_EQ(o.target.port, 8080);
@@ -53,6 +54,7 @@ TEST(Options, FullCommandLine) {
   EXPECT_TRUE(o.verify);
   EXPECT_TRUE(o.reconnect);
   EXPECT_EQ(o.token, "a b");
+  EXPECT_EQ(o.cookie, "canopy_route=ab; x=1");
   EXPECT_EQ(o.seed, 9u);
 }
 
@@ -86,6 +88,11 @@ TEST(Options, StrictErrors) {
   EXPECT_FALSE(cl::parse_args(with({"stray"})).ok());
   EXPECT_FALSE(cl::parse_args(with({"--token"})).ok());  // missing value
   EXPECT_FALSE(cl::parse_args(with({"--token", std::string(1025, 'x')})).ok());
+  EXPECT_FALSE(cl::parse_args(with({"--cookie", ""})).ok());
+  EXPECT_FALSE(cl::parse_args(with({"--cookie", "noequals"})).ok());
+  EXPECT_FALSE(cl::parse_args(with({"--cookie", "a=b\r\nX-Evil: 1"})).ok());
+  EXPECT_FALSE(cl::parse_args(with({"--cookie", "a=" + std::string(1023, 'x')})).ok());
+  EXPECT_TRUE(cl::parse_args(with({"--cookie", "a=" + std::string(1022, 'x')})).ok());
   const auto r = cl::parse_args(with({"--clients", "x"}));
   EXPECT_NE(r.error.find("--clients"), std::string::npos) << r.error;
 }

@@ -78,6 +78,20 @@ TEST(Runner, ClientsGetFramesAckThemAndMeasureLatency) {
   EXPECT_GT(t.latency.count, 0u);
 }
 
+TEST(Runner, CookieGoesWithTheHandshake) {
+  FakeServer server;
+  ASSERT_GT(server.port(), 0);
+  cl::Options o = options(server.port(), 0.5);
+  const cl::StepResult plain = cl::run_step(o, 1, nullptr, {});
+  EXPECT_FALSE(cl::step_failed(plain));
+  EXPECT_EQ(server.last_cookie(), "");
+  o.cookie = "canopy_route=0123abcd; other=x y";
+  const cl::StepResult with = cl::run_step(o, 1, nullptr, {});
+  EXPECT_FALSE(cl::step_failed(with));
+  EXPECT_EQ(server.last_cookie(), "canopy_route=0123abcd; other=x y");
+  EXPECT_EQ(server.connections(), 2u);
+}
+
 TEST(Runner, ServerErrorIsCountedAndFailsTheStep) {
   FakeServerConfig cfg;
   cfg.error_on_first_camera = true;
