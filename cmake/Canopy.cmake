@@ -25,7 +25,10 @@ include(GoogleTest)
 # canopy_test_pch(): the one precompiled header that every test target reuses. GoogleTest and
 # nlohmann/json are then parsed once per build rather than once per test source: with GCC 12 that
 # is 2-3 s of a typical test source's 15 s. Tests still include what they use; the header only
-# makes it cheaper. Created on first use (it needs GTest, found after this file is included).
+# makes it cheaper; the tsan preset builds without it (CMAKE_DISABLE_PRECOMPILE_HEADERS: for
+# its few targets the header costs more than it saves), which also compiles those tests without
+# the header's includes. tests/CMakeLists.txt creates it (it needs GTest, found after this file is
+# included); a test defined elsewhere creates it on first use.
 function(canopy_test_pch)
   if(TARGET canopy_test_pch)
     return()
