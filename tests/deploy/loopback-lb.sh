@@ -160,7 +160,7 @@ check "cookie-less requests spread over both backends" test "$(caps_of "" 24 | w
 
 # --- 8 clients through nginx, 4 routed to each backend; backend B stopped mid-run ----------------
 route_to() {  # route_to CAPACITY -> a route cookie value that nginx sends to that backend
-  local c
+  local c i
   for i in $(seq 1 64); do
     c=route$i
     [ "$(caps_of "$c" 1)" = "$1 " ] && { echo "$c"; return 0; }
