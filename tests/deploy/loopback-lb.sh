@@ -167,21 +167,18 @@ route_to() {  # route_to CAPACITY -> a route cookie value that nginx sends to th
   done
   return 1
 }
-route_a=$(route_to 8) || die "no route cookie of 64 tried reaches backend a"
-route_b=$(route_to 9) || die "no route cookie of 64 tried reaches backend b"
-echo "     route cookies: a=$route_a b=$route_b"
+declare -A route load_pid seed=([a]=1 [b]=101)
+route[a]=$(route_to 8) || die "no route cookie of 64 tried reaches backend a"
+route[b]=$(route_to 9) || die "no route cookie of 64 tried reaches backend b"
+echo "     route cookies: a=${route[a]} b=${route[b]}"
 total_a0=$(metric "$port_a" canopy_sessions_total)
-declare -A load_pid
-seed=1
 for g in a b; do
-  route=route_$g
   "$bin/canopy-load" --url "ws://127.0.0.1:$lb_port/ws" --clients $((clients / 2)) \
     --duration "$duration" --width 320 --height 240 --fps "$fps" --path orbit --reconnect \
-    --quiet --cookie "canopy_route=${!route}" --seed "$seed" \
+    --quiet --cookie "canopy_route=${route[$g]}" --seed "${seed[$g]}" \
     --report "$tmp/report-$g.json" >"$tmp/load-$g.log" 2>&1 &
   load_pid[$g]=$!
   pids+=($!)
-  seed=$((seed + 100))
 done
 
 # Wait until all clients are in (up to kill_at seconds), then look at both backends.
