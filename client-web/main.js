@@ -5,12 +5,14 @@
 // host, path /ws), token=ACCESS_TOKEN, fps=TARGET, mode=impostor|true, hud=0,
 // scale=0.1..1 (render resolution relative to the window; the Resolution control sets it too).
 // Camera updates go out at most CAMERA_HZ times a second while the pose changes, none while it
-// is still. Test hooks: window.canopy (state, stats, metrics, camera, welcome, errors, snapshot()).
+// is still. Test hooks: window.canopy (state, stats, metrics, camera, welcome, errors, loop,
+// snapshot()).
 
 import { Session, fitInside } from './session.js';
 import { FlyCamera, MOVE_KEYS, clonePose, posesEqual } from './camera.js';
 import { Flythrough } from './flythrough.js';
 import { Hud } from './hud.js';
+import { RateGate } from './rolling.js';
 
 const CAMERA_HZ = 30;
 const TICK_MS = 1000 / 60;
@@ -29,7 +31,12 @@ const hud = new Hud();
 let resolutionScale = Math.min(Math.max(Number(params.get('scale')) || 1, 0.1), 1);
 let userMovedCamera = false;   // keep the user's pose across reconnects
 let fly = null;                // {path, start} while the fly-through plays
-let lastSent = null, lastSentAt = 0;
+let lastSent = null;
+const sendGate = new RateGate(1000 / CAMERA_HZ, TICK_MS / 2);
+// The camera loop's own counts, so tests can judge the sender against the ticks the page really
+// ran (a starved page ticks less often than TICK_MS): ticks while live with a pose that differs
+// from the last one sent, and of those, the ticks that sent it.
+const loop = { moving: 0, sent: 0 };
 let firstFrameDrawn = false;
 let lastFrameAt = 0;
 
@@ -333,8 +340,12 @@ setInterval(() => {
   if (fly) cam.set(fly.path.at((now - fly.start) / 1000));
   else cam.tick(dt);
   if (session.state !== 'live') return;
-  if (!posesEqual(cam.pose, lastSent) && now - lastSentAt >= 1000 / CAMERA_HZ - 1) {
-    if (session.sendCamera(cam.pose)) { lastSent = clonePose(cam.pose); lastSentAt = now; }
+  if (posesEqual(cam.pose, lastSent)) return;
+  loop.moving++;
+  if (sendGate.open(now) && session.sendCamera(cam.pose)) {
+    sendGate.pass(now);
+    lastSent = clonePose(cam.pose);
+    loop.sent++;
   }
 }, TICK_MS);
 
@@ -389,6 +400,7 @@ window.canopy = {
   get connects() { return session.connects; },
   get flying() { return !!fly; },
   get lastFrameAt() { return lastFrameAt; },
+  get loop() { return { ...loop, now: performance.now() }; },
   snapshot,
   setTargetFps: applyTargetFps,
   setMode: applyMode,

@@ -1,6 +1,7 @@
 // rolling.js: numbers over a sliding time window (ms timestamps from performance.now()).
-// rate(): events per second; sumRate(): summed values per second; mean(): mean value.
-// Single-threaded.
+// Rolling: rate(): events per second; sumRate(): summed values per second; mean(): mean value.
+// RateGate: lets events through at most once a period on average, from a loop that ticks
+// several times a period with jitter. Single-threaded.
 
 export class Rolling {
   constructor(windowMs) {
@@ -20,5 +21,22 @@ export class Rolling {
   mean(now) {
     this.prune(now);
     return this.items.length ? this.items.reduce((s, x) => s + x[1], 0) / this.items.length : NaN;
+  }
+}
+
+// A gate polled on each tick of a loop that runs `slackMs` apart (or later): open() says whether
+// an event may go now, and pass(now) records one that went. Events keep to a schedule of one a
+// `periodMs`, so a tick that comes a little early (timer jitter) still passes rather than waiting
+// a whole tick more; the first event after an idle spell opens a new schedule. Never more than
+// one event a period on average: n events span at least (n - 1) periods less the slack.
+export class RateGate {
+  constructor(periodMs, slackMs) {
+    this.periodMs = periodMs;
+    this.slackMs = Math.min(Math.max(slackMs, 0), periodMs);
+    this.next = -Infinity;  // the earliest time the next event may go
+  }
+  open(now) { return now >= this.next; }
+  pass(now) {
+    this.next = Math.max(this.next + this.periodMs, now + this.periodMs - this.slackMs);
   }
 }

@@ -5,7 +5,7 @@ import assert from 'node:assert/strict';
 import { test } from 'node:test';
 import { FlyCamera, forward, right, wrapYaw } from '../../client-web/camera.js';
 import { Flythrough } from '../../client-web/flythrough.js';
-import { Rolling } from '../../client-web/rolling.js';
+import { RateGate, Rolling } from '../../client-web/rolling.js';
 
 const near = (a, b, eps = 1e-9) => Math.abs(a - b) <= eps;
 
@@ -101,4 +101,28 @@ test('rolling window rates', () => {
   assert.equal(r.mean(3000), 100);
   assert.equal(r.rate(5000), 0);
   assert.ok(Number.isNaN(r.mean(5000)));
+});
+
+test('rate gate: 30 Hz from a jittery 60 Hz loop, never faster, restarts after idle', () => {
+  const period = 1000 / 30;
+  const run = (ticks) => {
+    const g = new RateGate(period, period / 4);
+    return ticks.filter((t) => g.open(t) && (g.pass(t), true));
+  };
+  // Ticks 16 or 17 ms apart (a browser's timer): every second tick passes, 30 a second.
+  const ticks = Array.from({ length: 600 }, (_, i) => Math.floor(i * 1000 / 60));
+  const sent = run(ticks);
+  assert.equal(sent.length, 300);
+  assert.ok(sent.every((t, i) => i === 0 || t - sent[i - 1] >= 32 && t - sent[i - 1] <= 34));
+  // Bunched ticks (a late one followed by an early one) never make it faster on average.
+  const bunched = Array.from({ length: 600 }, (_, i) => i * 1000 / 60 + (i % 3 === 1 ? 15 : 0));
+  const b = run(bunched);
+  for (let i = 1; i < b.length; i++) assert.ok(b[i] - b[0] >= i * period - period / 4 - 1e-9);
+  // A slow loop (10 Hz) sends on every tick; after an idle spell the first tick sends.
+  assert.equal(run([0, 100, 200, 300]).length, 4);
+  const g = new RateGate(period, period / 4);
+  g.pass(0);
+  assert.ok(!g.open(20) && g.open(26));
+  g.pass(5000);
+  assert.ok(!g.open(5020) && g.open(5026));
 });

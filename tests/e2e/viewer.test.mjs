@@ -31,6 +31,7 @@ async function waitFor(fn, arg, timeout = 15000) {
 }
 const camera = () => hook(() => window.canopy.camera);
 const metrics = () => hook(() => window.canopy.metrics);
+const loop = () => hook(() => window.canopy.loop);
 const snapshot = () => hook(() => window.canopy.snapshot(48, 30));
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 const forward = (yaw, pitch) => {
@@ -112,17 +113,29 @@ describe('client-web against canopy-server', { timeout: 400000 }, () => {
   test('W moves the camera forward and the picture follows', { timeout: STEP_MS }, async () => {
     await settle();
     const cam0 = await camera(), pic0 = await snapshot();
-    const seq0 = (await metrics()).seq;
+    const seq0 = (await metrics()).seq, loop0 = await loop();
     await page.locator('#view').focus();
     await page.keyboard.down('KeyW');
     await sleep(900);
     await page.keyboard.up('KeyW');
     await settle();
-    const cam1 = await camera(), m = await metrics();
+    const cam1 = await camera(), m = await metrics(), loop1 = await loop();
     const fw = forward(cam0.yaw, cam0.pitch);
     const along = [0, 1, 2].reduce((s, i) => s + (cam1.pos[i] - cam0.pos[i]) * fw[i], 0);
     assert.ok(along > 3, `moved ${along.toFixed(2)} m along the view direction`);
-    assert.ok(m.seq - seq0 >= 10, `only ${m.seq - seq0} camera updates while moving (want ~30 Hz)`);
+    // The sender is judged against the ticks the page ran, not the wall clock: a host busy with
+    // the server ticks the page less often than 60 Hz. Camera updates keep to a 30 Hz schedule
+    // (a tick up to half a tick early passes). Ticks keep to a 16.7 ms schedule too, so after a
+    // late one the next comes early: at most four fall in one period, and at least every fourth
+    // tick with a new pose sends. And never more than 30 a second of the page's clock.
+    const sent = m.seq - seq0, moving = loop1.moving - loop0.moving;
+    const elapsed = loop1.now - loop0.now, period = 1000 / 30;
+    assert.equal(loop1.sent - loop0.sent, sent, 'every camera update is counted by the loop');
+    assert.ok(sent >= 5, `only ${sent} camera updates while moving (${moving} ticks moved)`);
+    assert.ok(sent >= Math.floor(moving / 4),
+      `${sent} camera updates in ${moving} ticks with a new pose (want one per 30 Hz period)`);
+    assert.ok(sent <= (elapsed + period / 4) / period + 1,
+      `${sent} camera updates in ${elapsed.toFixed(0)} ms (want at most 30 Hz)`);
     assert.equal(m.lastSeq, m.seq, 'the newest frame echoes the newest camera');
     const diff = pictureDiff(pic0, await snapshot());
     assert.ok(diff > 2, `picture barely changed (${diff.toFixed(2)})`);
