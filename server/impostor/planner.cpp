@@ -50,6 +50,7 @@ struct Planner::Work {
   float ri_star = 0.0f;
   float est_ms = 0.0f;  // draw cost as analysed (before bakes)
   glm::vec3 vo{0.0f, 0.0f, 1.0f};
+  float cos_yaw = 1.0f, sin_yaw = 0.0f;  // world_to_model's rotation, kept for the yaw cache
   int lods = 1;
   int true_lod = -1;  // >= 0: drawn true at this LOD with spare time (select_spare_true)
   bool critical = false;
@@ -239,8 +240,9 @@ void Planner::analyse_one(const VisibleObject& o, Work& w, LookupTally& tally) c
   // world_to_model with the cached rotation (inverse of +yaw about +Y); a stale one is
   // computed here the same way and stored after the analysis, which only reads.
   const bool cached = st && st->yaw_valid && st->yaw == yaw;
-  const float cs = cached ? st->cs : std::cos(glm::radians(yaw));
-  const float sn = cached ? st->sn : std::sin(glm::radians(yaw));
+  w.cos_yaw = cached ? st->cs : std::cos(glm::radians(yaw));
+  w.sin_yaw = cached ? st->sn : std::sin(glm::radians(yaw));
+  const float cs = w.cos_yaw, sn = w.sin_yaw;
   w.vo = {vo_world.x * cs - vo_world.z * sn, vo_world.y, vo_world.x * sn + vo_world.z * cs};
   // c and the primary view's vector to the object are known already (-to_viewer is exact).
   const float g1 = view_importance_from(cfg_, cam_, cyl, w.c, -to_viewer);
@@ -329,8 +331,8 @@ float Planner::analyse(const FrameInput& in) {
         const float yaw = finite_or(w.o->yaw_deg, 0.0f);
         if (st && (!st->yaw_valid || st->yaw != yaw)) {
           st->yaw = yaw;
-          st->cs = std::cos(glm::radians(yaw));
-          st->sn = std::sin(glm::radians(yaw));
+          st->cs = w.cos_yaw;  // computed by the analysis, which only reads the cache
+          st->sn = w.sin_yaw;
           st->yaw_valid = true;
         }
         protect_shown(w, st);
