@@ -24,11 +24,12 @@ export class Rolling {
   }
 }
 
-// A gate polled on each tick of a loop that runs `slackMs` apart (or later): open() says whether
+// A gate polled on each tick of a loop that ticks several times a period: open(now) says whether
 // an event may go now, and pass(now) records one that went. Events keep to a schedule of one a
-// `periodMs`, so a tick that comes a little early (timer jitter) still passes rather than waiting
-// a whole tick more; the first event after an idle spell opens a new schedule. Never more than
-// one event a period on average: n events span at least (n - 1) periods less the slack.
+// `periodMs`; a tick up to `slackMs` before its slot (timer jitter) still passes rather than
+// waiting a whole tick more, and the first event after an idle spell opens a new schedule.
+// Never more than one event a period on average: n events span at least (n - 1) periods less
+// the slack.
 export class RateGate {
   constructor(periodMs, slackMs) {
     this.periodMs = periodMs;
