@@ -40,12 +40,11 @@ const forward = (yaw, pitch) => {
 };
 const dist = (a, b) => Math.hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]);
 
-/** Wait until the page has drawn a frame rendered for its newest camera (echoed seq). */
+/** Wait until the page has sent its camera pose and drawn a frame rendered for it (echoed seq). */
 async function settle() {
-  await sleep(150);  // let the 30 Hz sender flush the last pose
   await waitFor(() => {
     const m = window.canopy.metrics;
-    return m.lastSeq === m.seq;
+    return !window.canopy.loop.pending && m.lastSeq === m.seq;
   });
   await sleep(300);  // the refined still frame
 }
