@@ -400,7 +400,9 @@ window.canopy = {
   get connects() { return session.connects; },
   get flying() { return !!fly; },
   get lastFrameAt() { return lastFrameAt; },
-  get loop() { return { ...loop, pending: !posesEqual(cam.pose, lastSent), now: performance.now() }; },
+  get loop() {
+    return { ...loop, pending: !posesEqual(cam.pose, lastSent), now: performance.now() };
+  },
   snapshot,
   setTargetFps: applyTargetFps,
   setMode: applyMode,
