@@ -27,12 +27,9 @@ include(GoogleTest)
 # is 2-3 s of a typical test source's 15 s. Tests still include what they use; the header only
 # makes it cheaper; the tsan preset builds without it (CMAKE_DISABLE_PRECOMPILE_HEADERS: for
 # its few targets the header costs more than it saves), which also compiles those tests without
-# the header's includes. tests/CMakeLists.txt creates it (it needs GTest, found after this file is
-# included); a test defined elsewhere creates it on first use.
+# the header's includes. tests/CMakeLists.txt creates it, once, before any test (it needs GTest,
+# found after this file is included), so it builds in build/tests/.
 function(canopy_test_pch)
-  if(TARGET canopy_test_pch)
-    return()
-  endif()
   set(src ${CMAKE_BINARY_DIR}/canopy_test_pch.cpp)
   if(NOT EXISTS ${src})
     file(WRITE ${src} "// The translation unit that builds the tests' precompiled header.\n")
@@ -59,7 +56,9 @@ function(canopy_test name)
   endif()
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main canopy_options)
-  canopy_test_pch()
+  if(NOT TARGET canopy_test_pch)
+    message(FATAL_ERROR "canopy_test(${name}): define tests under tests/ (after canopy_test_pch())")
+  endif()
   target_precompile_headers(${name} REUSE_FROM canopy_test_pch)
   # Say so (without failing) if a test's flags ever stop matching the header's.
   target_compile_options(${name} PRIVATE -Winvalid-pch -Wno-error=invalid-pch)

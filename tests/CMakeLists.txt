@@ -5,7 +5,7 @@ if(CANOPY_FUZZ)
   add_subdirectory(fuzz)
   return()
 endif()
-canopy_test_pch()  # here, so its build folder is tests/ rather than the first test's
+canopy_test_pch()  # before any test: every test target reuses it
 file(GLOB unit_dirs LIST_DIRECTORIES true RELATIVE ${CMAKE_CURRENT_SOURCE_DIR}/unit
      ${CMAKE_CURRENT_SOURCE_DIR}/unit/*)
 foreach(module ${unit_dirs})
