@@ -42,7 +42,7 @@ Decision Pacer::decide(std::int64_t now_us) {
   }
   // A session that never rendered is due at once (time 0): "now" would move with the clock and
   // lose every time against overdue sessions, starving new viewers under overload.
-  const std::int64_t next_allowed = ever_started_ ? due_us_ : 0;
+  const std::int64_t next_allowed = ever_started_ ? std::max(schedule_us_, earliest_us_) : 0;
   const bool still = !camera_seen_ || now_us - last_camera_us_ >= config_.still_us;
   if (dirty_) {
     // A settings change or the spawn view while the camera is still goes straight to refined.
@@ -60,13 +60,17 @@ void Pacer::on_render_start(FrameKind kind, std::int64_t now_us) {
   dirty_ = false;
   if (kind == FrameKind::refined) refine_pending_ = false;
   // Frames keep to a schedule of one per period, so a frame that started late is made up by
-  // starting the next one early, by at most half a period: render times that alternate around
-  // the period (the planner carries unused time over) then average the target rate instead of
-  // losing every overshoot. A frame a whole period or more behind (a stall, or the first after
-  // an idle spell) starts a new schedule rather than a burst of catch-up frames.
+  // starting the following ones early, none less than half a period after the one before:
+  // render times that scatter around the period (the planner carries unused time over and
+  // repays overruns) then average the target rate instead of losing every overshoot. The
+  // schedule itself never moves for lateness under kCatchUpPeriods: when the spacing floor
+  // moved it instead (lateness past half a period forgiven), the stream lost 1-2 % of its
+  // frames to overruns the planner had already repaid. A frame that far behind (a stall, or
+  // the first after an idle spell) starts a new schedule rather than a burst of catch-up frames.
   const std::int64_t period = period_us();
-  const bool on_schedule = ever_started_ && now_us - due_us_ < period;
-  due_us_ = std::max((on_schedule ? due_us_ : now_us) + period, now_us + period / 2);
+  const bool on_schedule = ever_started_ && now_us - schedule_us_ < kCatchUpPeriods * period;
+  schedule_us_ = (on_schedule ? schedule_us_ : now_us) + period;
+  earliest_us_ = now_us + period / 2;
   ever_started_ = true;
   ++queued_;
 }

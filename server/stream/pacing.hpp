@@ -3,15 +3,15 @@
 // PURPOSE
 //   Decides, per session, WHEN the render thread should draw the next frame and WHAT kind it
 //   is (a "moving" frame at the lower JPEG quality, or the full-quality "refined" still frame
-//   after the camera stopped). Frames keep to a schedule of one per period: one that started
-//   late is made up by starting the next up to half a period early, so the rate averages the
-//   target and never exceeds it over a second (plus one frame); a frame a period or more
-//   behind starts a new schedule (no burst after a stall). It enforces flow control: at most
-//   `max_in_flight` frames per session are either in the pipeline (rendering/encoding/waiting
-//   for the socket) or sent and not yet acked. A frame that was never acked stops counting
-//   after `ack_timeout_us`, so a client that does not ack still receives (fewer) frames. Also:
-//   RateWindow (messages per second) and ErrorBudget (SPEC.md section 6: 10 errors / 10 s,
-//   10 replies / s).
+//   after the camera stopped). Frames keep to a schedule of one per period: lateness is made
+//   up by starting the following frames early (never less than half a period apart), so the
+//   rate averages the target and never exceeds it over a second by more than three frames; a
+//   frame two periods or more behind starts a new schedule (no burst after a stall). It
+//   enforces flow control: at most `max_in_flight` frames per session are either in the
+//   pipeline (rendering/encoding/waiting for the socket) or sent and not yet acked. A frame
+//   that was never acked stops counting after `ack_timeout_us`, so a client that does not ack
+//   still receives (fewer) frames. Also: RateWindow (messages per second) and ErrorBudget
+//   (SPEC.md section 6: 10 errors / 10 s, 10 replies / s).
 // USAGE
 //   Pacer p({.target_fps = 30});
 //   p.on_camera(now);                            // a camera message arrived
@@ -79,7 +79,10 @@ class Pacer {
   bool ever_started_ = false;
   std::int64_t last_camera_us_ = 0;
   bool camera_seen_ = false;
-  std::int64_t due_us_ = 0;  // when the next frame is due on the schedule (once started)
+  // A frame this many periods behind its schedule starts a new one instead of being made up.
+  static constexpr std::int64_t kCatchUpPeriods = 2;
+  std::int64_t schedule_us_ = 0;  // when the next frame is due on the schedule (once started)
+  std::int64_t earliest_us_ = 0;  // and the earliest it may start: half a period after the last
   std::uint32_t queued_ = 0;
   std::deque<std::pair<std::uint32_t, std::int64_t>> unacked_;  // (frame id, send time)
 };

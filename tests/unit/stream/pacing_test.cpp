@@ -109,6 +109,35 @@ TEST(Pacer, LateFramesAreMadeUpSoTheRateAveragesTheTarget) {
     EXPECT_GE(starts[i] - starts[i - 1], 33'333 / 2) << "at most half a period early";
 }
 
+TEST(Pacer, LatenessUnderTwoPeriodsIsMadeUpInFull) {
+  // Frame 4 overruns by 40 ms (1.2 periods), the rest take 20 ms. The frames after it start
+  // early, half a period apart at the closest, until they are back on the first schedule:
+  // nothing is forgiven (forgiving lateness past half a period cost the stream 1-2 % of its
+  // frames), so the rate over the run is the target's.
+  Sim s({.target_fps = 30});
+  s.step(0);
+  const auto starts = render_moving(s, 1000, [](std::size_t n) { return n == 4 ? 73 : 20; });
+  ASSERT_GE(starts.size(), 25u);
+  EXPECT_GT(starts[5] - 6 * 33'333, 30 * kMs) << "the frame after the overrun starts late";
+  for (std::size_t n = 10; n < starts.size(); ++n)
+    EXPECT_NEAR(double(starts[n]), double(std::int64_t(n + 1) * 33'333), 100.0) << "frame " << n;
+  for (std::size_t n = 1; n < starts.size(); ++n)
+    EXPECT_GE(starts[n] - starts[n - 1], 33'333 / 2)
+        << "frame " << n << ": at most half a period early";
+}
+
+TEST(Pacer, TwoPeriodsBehindStartsANewSchedule) {
+  Sim s({.target_fps = 30});
+  s.step(0);
+  // Frame 4 overruns by 77 ms (2.3 periods): the schedule restarts at the late frame, and the
+  // quick frames after it keep a full period apart.
+  const auto starts = render_moving(s, 1000, [](std::size_t n) { return n == 4 ? 110 : 5; });
+  ASSERT_GT(starts.size(), 15u);
+  EXPECT_GT(starts[5] - 6 * 33'333, 2 * 33'333);
+  for (std::size_t n = 6; n < starts.size(); ++n)
+    EXPECT_GE(starts[n] - starts[n - 1], 33'333 - 100) << "frame " << n << ": no catch-up burst";
+}
+
 TEST(Pacer, AStallStartsANewScheduleInsteadOfABurst) {
   Sim s({.target_fps = 30});
   s.step(0);
