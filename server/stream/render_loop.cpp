@@ -38,9 +38,16 @@ bool finite_camera(const scene::Camera& c, float aspect) {
 
 std::uint32_t clamp_u32(double v) { return v <= 0 ? 0u : v >= 4e9 ? 4000000000u : std::uint32_t(v); }
 
+// A moving frame is planned for this fraction of its period. The planner's carry holds the
+// mean frame time on its budget, and a schedule with no slack at all loses time to every
+// overrun it forgives (stalls, debt past the carry's bound): measured on the default forest at
+// 800x600, 1 % of slack took the median stream from 29.93 to 30.04 frames/s with the same
+// scene quality (docs/results.md, sixteenth run).
+constexpr double kMovingBudgetFraction = 0.99;
+
 struct ViewState {
   engine::View view;
-  float last_frame_ms = 0.0f;
+  float last_frame_ms = 0.0f;  // render + readback, plus the loop's own time before the next
   scene::Camera last_good;  // the last pose that passed finite_camera
 };
 
@@ -110,6 +117,11 @@ void RenderLoop::render_main() {
   std::unordered_map<std::uint64_t, ViewState> views;
   std::map<std::pair<int, int>, gl::Framebuffer> fbs;
   std::int64_t next_cache_report = 0;
+  // The loop's own time between frames (choosing a session, snapshots, hand-offs) is charged
+  // to the frame before it, so the planner's carry sees every millisecond of the render
+  // thread's period but the waits: without it the stream ran 0.2 ms a frame behind its schedule.
+  std::int64_t prev_end = -1, waited_us = 0;
+  std::uint64_t prev_id = 0;
 
   while (!stop_) {
     const auto sessions = hub_.snapshot();
@@ -141,7 +153,9 @@ void RenderLoop::render_main() {
       next_cache_report = now + 1'000'000;
     }
     if (!best) {
+      const std::int64_t w0 = now_us();
       hub_.wait_render(wake);
+      waited_us += now_us() - w0;
       continue;
     }
 
@@ -150,6 +164,13 @@ void RenderLoop::render_main() {
     protocol::CameraPose pose;
     protocol::EffectiveSettings set;
     const std::int64_t t0 = now_us();
+    if (prev_end >= 0) {
+      const auto pit = views.find(prev_id);
+      const std::int64_t overhead = t0 - prev_end - waited_us;
+      if (pit != views.end() && overhead > 0)
+        pit->second.last_frame_ms += float(overhead) / 1000.0f;
+    }
+    waited_us = 0;
     {
       std::lock_guard lock(best->mu);
       pose = best->pose;
@@ -177,7 +198,8 @@ void RenderLoop::render_main() {
     }
     req.mode = set.mode == protocol::Mode::true_geometry ? engine::Mode::True : engine::Mode::Impostor;
     // The still frame gets a larger frame budget, so the planner refreshes more impostors.
-    req.target_fps = float(refined ? std::max(1.0, set.target_fps / 2.0) : set.target_fps);
+    req.target_fps = float(refined ? std::max(1.0, set.target_fps / 2.0)
+                                   : set.target_fps / kMovingBudgetFraction);
     req.now_ms = double(t0) / 1000.0;
     // The still frame is off the schedule, so it owes nothing: without the last frame's time
     // the planner carries only unspent time into it, not the moving frames' debt.
@@ -211,6 +233,8 @@ void RenderLoop::render_main() {
     parts.floor_bound = st.floor_bound;
     metrics_.render_parts(parts);
     vit->second.last_frame_ms = float(job.render_ms);
+    prev_end = t1;
+    prev_id = best->id;
     const impostor::MetricsReport m = vit->second.view.metrics();
     {
       std::lock_guard lock(best->mu);
