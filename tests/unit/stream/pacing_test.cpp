@@ -126,6 +126,23 @@ TEST(Pacer, LatenessUnderTwoPeriodsIsMadeUpInFull) {
         << "frame " << n << ": at most half a period early";
 }
 
+TEST(Pacer, CatchingUpPassesTheTargetByAtMostThreeFramesASecond) {
+  // Frame 4 overruns by 63 ms (1.9 periods, just under a new schedule) and the rest are quick:
+  // four frames half a period apart make it up, so some second holds 32 frames.
+  Sim s({.target_fps = 30});
+  s.step(0);
+  const auto starts = render_moving(s, 2500, [](std::size_t n) { return n == 4 ? 96 : 5; });
+  std::int64_t most = 0;
+  for (std::int64_t from = 0; from + 1000 <= 2500; from += 1) {
+    most = std::max<std::int64_t>(most,
+                                  std::count_if(starts.begin(), starts.end(), [&](std::int64_t t) {
+                                    return t >= from * kMs && t < (from + 1000) * kMs;
+                                  }));
+  }
+  EXPECT_GE(most, 32) << "the lateness was made up";
+  EXPECT_LE(most, 33) << "at most three frames over the target in any second";
+}
+
 TEST(Pacer, TwoPeriodsBehindStartsANewSchedule) {
   Sim s({.target_fps = 30});
   s.step(0);
