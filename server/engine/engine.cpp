@@ -381,6 +381,15 @@ FrameStats Engine::render(View& view, const FrameRequest& req, const gl::Framebu
   const glm::mat4 proj = camera.projection(aspect, kNearPlane, kFarPlane);
   const double td = now_ms();
   renderer_.begin(fb, view_m, proj);
+  if (req.mode == Mode::True) {
+    draw_true(visible_, s);
+  } else {
+    draw_planned(view, visible_, proj * view_m, camera.pos, s);
+  }
+  // The ground goes last: where trees already cover it, the depth test rejects its fragments
+  // before they are shaded (llvmpipe skips blocks it rejects whole). Drawn first, every
+  // ground pixel was shaded and most were then covered. The picture is the same but for
+  // equal-depth ties (1-2 pixels a frame where a trunk meets the ground).
   if (const gl::GpuTerrain* terrain = gpu_->terrain()) {
     gpu_->visible_tiles(s.camera_refreshed
                             ? scene::Frustum::from_camera(camera, aspect, kNearPlane, kFarPlane)
@@ -388,12 +397,7 @@ FrameStats Engine::render(View& view, const FrameRequest& req, const gl::Framebu
                         tiles_);
     renderer_.draw_terrain(*terrain, tiles_);
   }
-  if (req.mode == Mode::True) {
-    draw_true(visible_, s);
-    s.triangles = renderer_.triangles_drawn();
-  } else {
-    draw_planned(view, visible_, proj * view_m, camera.pos, s);
-  }
+  if (req.mode == Mode::True) s.triangles = renderer_.triangles_drawn();
   s.terrain_triangles = renderer_.terrain_triangles_drawn();
   glFinish();  // the frame is complete when render() returns (readback follows)
   s.draw_ms = now_ms() - td;
