@@ -8,9 +8,10 @@
 // USAGE
 //   ForestRenderer r; if (!r.init(err)) ...;
 //   r.begin(fb, view, proj, eye);                  // clears to the sky colour
-//   r.draw_terrain(terrain, tiles);                // optional: the tiles the caller culled
 //   r.draw_trees(batches);                         // opaque true geometry
 //   atlas.draw(quads, view_proj, eye);             // impostor quads, alpha-tested, front to back
+//   r.draw_terrain(terrain, tiles);                // optional: the tiles the caller culled; last,
+//                                                  // so the ground under the trees is not shaded
 // DOES NOT
 //   Decide anything (which trees are true or impostored is the planner's job), cull (the
 //   caller picks the trees and the terrain tiles: the terrain is cut into tiles at upload so
