@@ -22,8 +22,9 @@ out vec2 v_uv;
 flat out float v_layer;
 flat out float v_tint;
 flat out float v_alpha;
-flat out float v_lod;
-flat out vec4 v_region;
+flat out float v_level;
+flat out vec4 v_uv_bounds;
+flat out float v_dither;
 uniform mat4 u_view_proj;
 uniform vec2 u_viewport;  // pixels
 uniform float u_layer_texels;
@@ -48,7 +49,6 @@ void main() {
   v_layer = i_up_layer.w;
   v_tint = i_centre_tint.w;
   v_alpha = i_right_alpha.w;
-  v_region = i_region;
   gl_Position = u_view_proj * vec4(p, 1.0);
   // One mip level per quad, from its edges' lengths on screen at its centre: what
   // textureQueryLod gives at the centre (the larger axis), without per-fragment derivatives,
@@ -63,7 +63,18 @@ void main() {
     vec2 m = to_pixels(mid);
     px = min(length(to_pixels(rx) - m), length(to_pixels(uy) - m));
   }
-  v_lod = px > 0.0 ? log2(max(texels / px, 1e-6)) : 0.0;
+  float lod = px > 0.0 ? log2(max(texels / px, 1e-6)) : 0.0;
+  // What the fragment shader needs of the level, worked out once per quad: llvmpipe runs the
+  // fragment shader on every pixel and would redo these for each. The slot's own mip chain
+  // ends at 4x4 (max lod); samples stay half a texel inside its rectangle at the level read,
+  // so neighbours in the atlas never bleed in.
+  v_level = max(min(floor(lod + 0.5), i_region.w), 0.0);
+  float half_texel = 0.5 * exp2(v_level) / u_layer_texels;
+  v_uv_bounds = vec4(i_region.xy + half_texel, i_region.xy + i_region.z - half_texel);
+  // Magnified or 1:1 (level 0), texels are covered or not and bilinear edges are best cut at
+  // one half, like the rasterised geometry they replace; minified texels average partial
+  // coverage, which the dither reproduces on average. Cross-fades are dithered throughout.
+  v_dither = i_right_alpha.w < 0.999 ? 1.0 : clamp(lod, 0.0, 1.0);
 })";
 
 constexpr const char* kQuadFragment = R"(#version 450 core
@@ -71,30 +82,22 @@ in vec2 v_uv;
 flat in float v_layer;
 flat in float v_tint;
 flat in float v_alpha;
-flat in float v_lod;
-flat in vec4 v_region;
+flat in float v_level;
+flat in vec4 v_uv_bounds;
+flat in float v_dither;
 uniform sampler2DArray u_tex;
-uniform float u_layer_texels;
 out vec4 o_colour;
 )";
 
 constexpr const char* kQuadFragmentMain = R"(
 void main() {
-  // The slot's own mip chain ends at 4x4 (max lod); samples stay half a texel inside its
-  // rectangle at the level read, so neighbours in the atlas never bleed in.
-  float level = min(floor(v_lod + 0.5), v_region.w);
-  float half_texel = 0.5 * exp2(max(level, 0.0)) / u_layer_texels;
-  vec2 uv = clamp(v_uv, v_region.xy + half_texel, v_region.xy + v_region.z - half_texel);
-  vec4 c = textureLod(u_tex, vec3(uv, v_layer), max(level, 0.0));  // premultiplied colour
+  vec2 uv = clamp(v_uv, v_uv_bounds.xy, v_uv_bounds.zw);
+  vec4 c = textureLod(u_tex, vec3(uv, v_layer), v_level);  // premultiplied colour
   // Screen-door transparency: keep the fragment with probability alpha (texel coverage times
   // the cross-fade weight). Averaged over pixels this preserves coverage like blending does,
-  // but needs no sorting and writes depth.
-  // Magnified or 1:1 (level 0), texels are covered or not and bilinear edges are best cut at
-  // one half, like the rasterised geometry they replace; minified texels average partial
-  // coverage, which the dither reproduces on average.
-  float ign = screen_door_noise();
-  float threshold = mix(0.5, ign, clamp(v_lod, 0.0, 1.0));
-  if (v_alpha < 0.999) threshold = ign;  // cross-fades are dithered throughout
+  // but needs no sorting and writes depth. The cut is at one half where v_dither is 0 (see
+  // the vertex shader).
+  float threshold = mix(0.5, screen_door_noise(), v_dither);
   if (c.a * v_alpha <= threshold) discard;
   o_colour = vec4(c.rgb / max(c.a, 1e-4) * v_tint, 1.0);
 })";
