@@ -34,8 +34,9 @@ uniform float u_height;
 out vec3 v_normal;
 out vec3 v_model_pos;
 out float v_rel_height;
-out float v_tint;
-out float v_alpha;
+// Per instance, so flat: llvmpipe would interpolate them for every pixel.
+flat out float v_tint;
+flat out float v_alpha;
 void main() {
   v_alpha = i_rot_tint.w;
   float c = i_rot_tint.x, s = i_rot_tint.y;
@@ -54,8 +55,8 @@ constexpr const char* kTreeFragmentHead = R"(#version 450 core
 in vec3 v_normal;
 in vec3 v_model_pos;
 in float v_rel_height;
-in float v_tint;
-in float v_alpha;
+flat in float v_tint;
+flat in float v_alpha;
 uniform vec3 u_albedo;
 uniform int u_leaves;
 out vec4 o_colour;
