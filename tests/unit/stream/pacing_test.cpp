@@ -91,22 +91,32 @@ std::vector<std::int64_t> render_moving(Sim& s, std::int64_t ms, RenderMs render
   return starts;
 }
 
+// How many of the start times fall in [from_ms, to_ms).
+std::int64_t starts_in(const std::vector<std::int64_t>& starts, std::int64_t from_ms,
+                       std::int64_t to_ms) {
+  return std::count_if(starts.begin(), starts.end(),
+                       [&](std::int64_t t) { return t >= from_ms * kMs && t < to_ms * kMs; });
+}
+
+// Catching up never starts a frame less than half a period (30 FPS) after the one before.
+void expect_half_a_period_apart(const std::vector<std::int64_t>& starts) {
+  for (std::size_t n = 1; n < starts.size(); ++n)
+    EXPECT_GE(starts[n] - starts[n - 1], 33'333 / 2)
+        << "frame " << n << ": at most half a period early";
+}
+
 TEST(Pacer, LateFramesAreMadeUpSoTheRateAveragesTheTarget) {
   // The planner carries unused time over, so render times alternate around the 33.3 ms period.
   // Waiting a full period after each start gave 1000 / ((42 + 33.3) / 2) = 26.6 frames/s.
   Sim s({.target_fps = 30});
   s.step(0);
   const auto starts = render_moving(s, 3000, [](std::size_t n) { return n % 2 ? 24 : 42; });
-  const auto in = [&](std::int64_t from_ms, std::int64_t to_ms) {
-    return std::count_if(starts.begin(), starts.end(),
-                         [&](std::int64_t t) { return t >= from_ms * kMs && t < to_ms * kMs; });
-  };
-  EXPECT_GE(in(1000, 3000), 59);  // 30 per second, the mean render time being 33 ms
-  EXPECT_LE(in(1000, 3000), 61);
+  EXPECT_GE(starts_in(starts, 1000, 3000), 59);  // 30 per second, the mean render time being 33 ms
+  EXPECT_LE(starts_in(starts, 1000, 3000), 61);
   for (std::int64_t from = 0; from + 1000 <= 3000; from += 50)
-    EXPECT_LE(in(from, from + 1000), 31) << "never above the target over a second, from " << from;
-  for (std::size_t i = 1; i < starts.size(); ++i)
-    EXPECT_GE(starts[i] - starts[i - 1], 33'333 / 2) << "at most half a period early";
+    EXPECT_LE(starts_in(starts, from, from + 1000), 31)
+        << "never above the target over a second, from " << from;
+  expect_half_a_period_apart(starts);
 }
 
 TEST(Pacer, LatenessUnderTwoPeriodsIsMadeUpInFull) {
@@ -121,9 +131,7 @@ TEST(Pacer, LatenessUnderTwoPeriodsIsMadeUpInFull) {
   EXPECT_GT(starts[5] - 6 * 33'333, 30 * kMs) << "the frame after the overrun starts late";
   for (std::size_t n = 10; n < starts.size(); ++n)
     EXPECT_NEAR(double(starts[n]), double(std::int64_t(n + 1) * 33'333), 100.0) << "frame " << n;
-  for (std::size_t n = 1; n < starts.size(); ++n)
-    EXPECT_GE(starts[n] - starts[n - 1], 33'333 / 2)
-        << "frame " << n << ": at most half a period early";
+  expect_half_a_period_apart(starts);
 }
 
 TEST(Pacer, CatchingUpPassesTheTargetByAtMostThreeFramesASecond) {
@@ -133,12 +141,8 @@ TEST(Pacer, CatchingUpPassesTheTargetByAtMostThreeFramesASecond) {
   s.step(0);
   const auto starts = render_moving(s, 2500, [](std::size_t n) { return n == 4 ? 96 : 5; });
   std::int64_t most = 0;
-  for (std::int64_t from = 0; from + 1000 <= 2500; from += 1) {
-    most = std::max<std::int64_t>(most,
-                                  std::count_if(starts.begin(), starts.end(), [&](std::int64_t t) {
-                                    return t >= from * kMs && t < (from + 1000) * kMs;
-                                  }));
-  }
+  for (std::int64_t from = 0; from + 1000 <= 2500; from += 1)
+    most = std::max(most, starts_in(starts, from, from + 1000));
   EXPECT_GE(most, 32) << "the lateness was made up";
   EXPECT_LE(most, 33) << "at most three frames over the target in any second";
 }
