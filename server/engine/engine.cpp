@@ -305,7 +305,9 @@ void Engine::draw_planned(View& view, const std::vector<uint32_t>& visible, cons
   for (const impostor::DrawItem& d : plan.draws) {
     const bool fading = d.previous.kind != impostor::Kind::none;
     add(d.object, d.current, fading ? d.blend : 1.0f);
-    if (fading) add(d.object, d.previous, 1.0f - d.blend);
+    // The outgoing side's alpha is negative: it takes the pixels the incoming one leaves
+    // (kScreenDoorGlsl), so the two together cover what either alone would.
+    if (fading) add(d.object, d.previous, -(1.0f - d.blend));
   }
   (void)visible;
   gl::GpuTimer& timer = *view.timer_;

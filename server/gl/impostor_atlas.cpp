@@ -74,7 +74,7 @@ void main() {
   // Magnified or 1:1 (level 0), texels are covered or not and bilinear edges are best cut at
   // one half, like the rasterised geometry they replace; minified texels average partial
   // coverage, which the dither reproduces on average. Cross-fades are dithered throughout.
-  v_dither = i_right_alpha.w < 0.999 ? 1.0 : clamp(lod, 0.0, 1.0);
+  v_dither = abs(i_right_alpha.w) < 0.999 ? 1.0 : clamp(lod, 0.0, 1.0);
 })";
 
 constexpr const char* kQuadFragment = R"(#version 450 core
@@ -96,9 +96,9 @@ void main() {
   // Screen-door transparency: keep the fragment with probability alpha (texel coverage times
   // the cross-fade weight). Averaged over pixels this preserves coverage like blending does,
   // but needs no sorting and writes depth. The cut is at one half where v_dither is 0 (see
-  // the vertex shader).
-  float threshold = mix(0.5, screen_door_noise(), v_dither);
-  if (c.a * v_alpha <= threshold) discard;
+  // the vertex shader). A negative alpha is the outgoing side of a cross-fade (fade_noise).
+  float threshold = mix(0.5, fade_noise(v_alpha), v_dither);
+  if (c.a * abs(v_alpha) <= threshold) discard;
   o_colour = vec4(c.rgb / max(c.a, 1e-4) * v_tint, 1.0);
 })";
 

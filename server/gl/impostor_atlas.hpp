@@ -89,7 +89,7 @@ struct QuadDraw {
   glm::vec3 right{0.0f};   // world half-width vector
   glm::vec3 up{0.0f};      // world half-height vector
   float tint = 1.0f;
-  float alpha = 1.0f;
+  float alpha = 1.0f;    // InstanceGPU::alpha: negative for a cross-fade's outgoing side
   glm::vec4 cuts{2.0f};  // BakedQuad::cuts
 };
 

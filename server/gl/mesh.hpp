@@ -20,7 +20,8 @@ static_assert(sizeof(VertexPN) == 24);
 struct InstanceGPU {
   float x, y, z, scale;       // trunk base in world space, uniform scale
   float cos_yaw, sin_yaw;     // rotation about +Y
-  float tint, alpha;          // albedo multiplier; alpha for cross-fades (1 = opaque)
+  float tint, alpha;          // albedo multiplier; alpha for cross-fades (1 = opaque; negative:
+                              // the outgoing side, on the complementary pixels: kScreenDoorGlsl)
 };
 static_assert(sizeof(InstanceGPU) == 32);
 

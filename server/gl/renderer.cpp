@@ -65,8 +65,9 @@ out vec4 o_colour;
 constexpr const char* kTreeFragmentMain = R"(
 void main() {
   // Cross-fades of opaque geometry: screen-door transparency (interleaved gradient noise).
-  if (v_alpha < 0.999) {
-    if (screen_door_noise() >= v_alpha) discard;
+  // The sign of v_alpha picks the noise (fade_noise): the outgoing side takes the complement.
+  if (abs(v_alpha) < 0.999) {
+    if (fade_noise(v_alpha) >= abs(v_alpha)) discard;
   }
   vec3 n = normalize(v_normal);
   if (u_leaves == 1 && !gl_FrontFacing) n = -n;

@@ -38,10 +38,18 @@ namespace canopy::gl {
 inline constexpr glm::vec3 kSkyColour{0.62f, 0.76f, 0.92f};
 
 // GLSL shared by the fragment shaders that fade by screen-door transparency (trees and
-// impostor quads): interleaved gradient noise in [0,1) per pixel.
+// impostor quads): interleaved gradient noise in [0,1) per pixel. A cross-fade draws the
+// incoming representation with alpha a and the outgoing one with -(1 - a): a negative alpha
+// takes the complementary noise (fade_noise), so the two keep disjoint sets of pixels and
+// every pixel shows one of them. With one noise for both, neither showed on a fraction
+// min(a, 1 - a) of the pixels: a tree half way through a fade let the sky through.
 inline constexpr const char* kScreenDoorGlsl = R"(
 float screen_door_noise() {
   return fract(52.9829189 * fract(dot(gl_FragCoord.xy, vec2(0.06711056, 0.00583715))));
+}
+float fade_noise(float signed_alpha) {
+  float n = screen_door_noise();
+  return signed_alpha < 0.0 ? 1.0 - n : n;
 }
 )";
 

@@ -367,6 +367,87 @@ TEST_F(RenderGL, ImpostorOctagonHoldsEveryCoveredTexel) {
   }
 }
 
+// A cross-fade draws the incoming representation at alpha a and the outgoing one at -(1 - a)
+// (kScreenDoorGlsl): the two keep disjoint pixels and together every pixel one of them would.
+// With one noise for both, a fraction min(a, 1 - a) showed neither (a ghost of the tree, the
+// sky through it) and as much showed both.
+TEST_F(RenderGL, CrossFadeHalvesTakeComplementaryPixels) {
+  BakeRig rig(*forest_);
+  std::string err;
+  ASSERT_TRUE(rig.init(err)) << err;
+  auto& [gpu, renderer, atlas, b, hull] = rig;
+  const gl::InstanceGPU inst = gpu.instance(2);
+  const scene::Camera cam = rig.camera_on(inst, glm::vec3(12.0f, 2.0f, 15.0f));
+  const int W = 200, H = 200;
+  gl::Framebuffer fb(W, H);
+  const glm::mat4 view = cam.view(), proj = cam.projection(1.0f, 0.1f, 500.0f);
+  const auto trees = [&](std::initializer_list<float> alphas) {
+    std::vector<gl::InstanceGPU> drawn;
+    for (float a : alphas) {
+      drawn.push_back(inst);
+      drawn.back().alpha = a;
+    }
+    renderer.begin(fb, view, proj);
+    const gl::TreeBatch batch{&gpu.mesh(0, 0), drawn};
+    renderer.draw_trees(std::span<const gl::TreeBatch>(&batch, 1));
+    image::Image out;
+    gl::Readback::read_now(fb, out);
+    return out;
+  };
+  const gl::Slot slot = atlas.allocate(1);
+  ASSERT_TRUE(slot.valid());
+  const gl::BakedQuad q =
+      atlas.bake(renderer, gpu.mesh(0, 0), {cam.pos, inst, b.radius, b.height, hull}, slot);
+  const auto quad = [&](float a) {
+    gl::QuadDraw d = gl::place_quad(q, inst, b.height, slot);
+    d.alpha = a;
+    renderer.begin(fb, view, proj);
+    atlas.draw(std::span<gl::QuadDraw>(&d, 1), proj * view, cam.pos);
+    image::Image out;
+    gl::Readback::read_now(fb, out);
+    return coverage(out);
+  };
+  const std::vector<bool> opaque_quad = quad(1.0f);
+  for (float a : {0.25f, 0.5f, 0.8f}) {
+    // The same tree at both ends of the fade: the frame is the opaque tree's, to the byte.
+    const image::Image opaque = trees({1.0f}), both = trees({a, -(1.0f - a)});
+    EXPECT_EQ(both.pixels, opaque.pixels) << "alpha " << a;
+    const std::vector<bool> in = coverage(trees({a})), out = coverage(trees({-(1.0f - a)})),
+                            full = coverage(opaque);
+    size_t n_in = 0, n_out = 0, n_full = 0, twice = 0;
+    for (size_t i = 0; i < full.size(); ++i) {
+      n_in += in[i];
+      n_out += out[i];
+      n_full += full[i];
+      twice += in[i] && out[i];
+    }
+    EXPECT_GT(n_full, size_t(W * H) / 20) << "the tree covers a good part of the frame";
+    EXPECT_EQ(twice, 0u) << "alpha " << a;
+    EXPECT_NEAR(double(n_in) / double(n_full), double(a), 0.05) << "alpha " << a;
+    EXPECT_NEAR(double(n_out) / double(n_full), 1.0 - double(a), 0.05) << "alpha " << a;
+
+    // Impostor quads: a texel of coverage c is kept by the incoming side where the noise is
+    // under c * a and by the outgoing one where it is over 1 - c * (1 - a): never both.
+    const std::vector<bool> qin = quad(a), qout = quad(-(1.0f - a));
+    size_t q_twice = 0, q_union = 0, q_full = 0;
+    for (size_t i = 0; i < qin.size(); ++i) {
+      q_twice += qin[i] && qout[i];
+      q_union += qin[i] || qout[i];
+      q_full += opaque_quad[i];
+    }
+    EXPECT_EQ(q_twice, 0u) << "alpha " << a;
+    // Together as many pixels as the opaque quad (not the same ones: where texels are partly
+    // covered, both are dithered, and the opaque quad cuts magnified edges at one half).
+    const double ratio = double(q_union) / double(std::max<size_t>(q_full, 1));
+    EXPECT_NEAR(ratio, 1.0, 0.05) << "alpha " << a;
+    std::printf(
+        "alpha %.2f: tree %zu + %zu of %zu px, none twice; quad halves %zu px against "
+        "%zu opaque (%.3f), %zu twice\n",
+        double(a), n_in, n_out, n_full, q_union, q_full, ratio, q_twice);
+  }
+  atlas.free(slot);
+}
+
 // One array shared by every class through a buddy allocator, under a byte cap: squares split
 // and merge, positions are aligned to their size, and nothing is ever allocated over the cap.
 TEST_F(RenderGL, AtlasSharesOneArrayUnderItsByteCap) {
