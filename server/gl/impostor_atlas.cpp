@@ -110,17 +110,19 @@ void main() {
 
 // Box filter of premultiplied colour: the mean alpha equals the covered fraction. The viewport
 // is the slot's rectangle at the level written, so texel (2p, 2p+1) below lies in the slot too.
+// The texture's base and max level are both the level read (build_mips), and texelFetch's lod
+// counts from the base level, so the level read is lod 0: lod `level - 1` read past the max
+// level for every level from 2 on and got zeros, so impostors minified that far drew nothing.
 constexpr const char* kMipFragment = R"(#version 450 core
 uniform sampler2DArray u_src;
 uniform int u_layer;
-uniform int u_level;
 out vec4 o_colour;
 void main() {
   ivec2 p = ivec2(gl_FragCoord.xy) * 2;
-  vec4 s = texelFetch(u_src, ivec3(p, u_layer), u_level)
-         + texelFetch(u_src, ivec3(p + ivec2(1, 0), u_layer), u_level)
-         + texelFetch(u_src, ivec3(p + ivec2(0, 1), u_layer), u_level)
-         + texelFetch(u_src, ivec3(p + ivec2(1, 1), u_layer), u_level);
+  vec4 s = texelFetch(u_src, ivec3(p, u_layer), 0)
+         + texelFetch(u_src, ivec3(p + ivec2(1, 0), u_layer), 0)
+         + texelFetch(u_src, ivec3(p + ivec2(0, 1), u_layer), 0)
+         + texelFetch(u_src, ivec3(p + ivec2(1, 1), u_layer), 0);
   o_colour = s * 0.25;
 })";
 
@@ -500,12 +502,12 @@ void ImpostorAtlas::build_mips(Slot slot) {
   glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
   glBindVertexArray(quad_vao_);
   for (int level = 1; level < levels; ++level) {
-    // Sample only level-1 while writing `level`: no feedback loop.
+    // Sample only level-1 (the base level: texelFetch lod 0) while writing `level`: no
+    // feedback loop.
     glTextureParameteri(texture_, GL_TEXTURE_BASE_LEVEL, level - 1);
     glTextureParameteri(texture_, GL_TEXTURE_MAX_LEVEL, level - 1);
     glNamedFramebufferTextureLayer(fbo_, GL_COLOR_ATTACHMENT0, texture_, level, slot.layer);
     glViewport(slot.x >> level, slot.y >> level, size >> level, size >> level);
-    glUniform1i(glGetUniformLocation(mip_prog_, "u_level"), level - 1);
     glDrawArrays(GL_TRIANGLES, 0, 3);
   }
   glTextureParameteri(texture_, GL_TEXTURE_BASE_LEVEL, 0);
@@ -563,11 +565,17 @@ void ImpostorAtlas::draw(std::span<QuadDraw> quads, const glm::mat4& view_proj,
   glBindVertexArray(0);
 }
 
-void ImpostorAtlas::read_slot(Slot slot, std::vector<uint8_t>& rgba) const {
+void ImpostorAtlas::read_slot(Slot slot, std::vector<uint8_t>& rgba, int level) const {
   const int size = size_of(slot.size_class);
-  rgba.resize(size_t(size) * size * 4);
-  glGetTextureSubImage(texture_, 0, slot.x, slot.y, slot.layer, size, size, 1, GL_RGBA,
-                       GL_UNSIGNED_BYTE, GLsizei(rgba.size()), rgba.data());
+  level = std::clamp(level, 0, mip_levels(size) - 1);
+  const int n = size >> level;
+  rgba.resize(size_t(n) * size_t(n) * 4);
+  glGetTextureSubImage(texture_, level, slot.x >> level, slot.y >> level, slot.layer, n, n, 1,
+                       GL_RGBA, GL_UNSIGNED_BYTE, GLsizei(rgba.size()), rgba.data());
+}
+
+int ImpostorAtlas::levels_of(int size_class) const {
+  return mip_levels(size_of(size_class));
 }
 
 }  // namespace canopy::gl

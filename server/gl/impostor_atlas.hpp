@@ -140,8 +140,10 @@ class ImpostorAtlas {
                  Slot slot);
   // Groups by class, front to back to `eye` inside a class; screen-door alpha, depth written.
   void draw(std::span<QuadDraw> quads, const glm::mat4& view_proj, const glm::vec3& eye);
-  // Copies one slot's level 0 out (tests, debugging).
-  void read_slot(Slot slot, std::vector<uint8_t>& rgba) const;
+  // Copies one mip level of a slot out, (size >> level)^2 RGBA texels (tests, debugging).
+  void read_slot(Slot slot, std::vector<uint8_t>& rgba, int level = 0) const;
+  // Mip levels of a size class's slots (down to 4x4).
+  int levels_of(int size_class) const;
 
  private:
   struct Block {

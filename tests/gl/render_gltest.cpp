@@ -367,6 +367,42 @@ TEST_F(RenderGL, ImpostorOctagonHoldsEveryCoveredTexel) {
   }
 }
 
+// Every mip level of a baked slot keeps the tree's coverage: the box filter of premultiplied
+// colour keeps the mean alpha of level 0 down to the 4x4 level (8-bit rounding aside). Until
+// 2026-12-20 levels 2 and below read past the texture's max level and were empty, so an
+// impostor seen from twice its baking distance or more vanished; this test failed then.
+TEST_F(RenderGL, EveryMipLevelKeepsTheCoverage) {
+  BakeRig rig(*forest_);
+  std::string err;
+  ASSERT_TRUE(rig.init(err)) << err;
+  auto& [gpu, renderer, atlas, b, hull] = rig;
+  for (int size_class : {0, 1}) {  // 128 and 256
+    const gl::InstanceGPU inst = gpu.instance(3);
+    const scene::Camera cam = rig.camera_on(inst, glm::vec3(10.0f, 3.0f, 12.0f));
+    const gl::Slot slot = atlas.allocate(size_class);
+    ASSERT_TRUE(slot.valid());
+    atlas.bake(renderer, gpu.mesh(0, 0), {cam.pos, inst, b.radius, b.height, hull}, slot);
+    const int levels = atlas.levels_of(size_class);
+    ASSERT_EQ(atlas.size_of(size_class) >> (levels - 1), 4) << "the chain ends at 4x4";
+    double mean0 = 0;
+    for (int level = 0; level < levels; ++level) {
+      std::vector<uint8_t> rgba;
+      atlas.read_slot(slot, rgba, level);
+      const int n = atlas.size_of(size_class) >> level;
+      ASSERT_EQ(rgba.size(), size_t(n) * size_t(n) * 4);
+      double sum = 0;
+      for (size_t i = 3; i < rgba.size(); i += 4) sum += rgba[i];
+      const double mean = sum / (255.0 * double(n) * double(n));
+      if (level == 0) mean0 = mean;
+      EXPECT_GT(mean0, 0.05) << "the tree covers part of the slot";
+      EXPECT_NEAR(mean, mean0, 0.01) << "size " << atlas.size_of(size_class) << " level " << level;
+      std::printf("size %d level %d (%dx%d): mean alpha %.4f\n", atlas.size_of(size_class), level,
+                  n, n, mean);
+    }
+    atlas.free(slot);
+  }
+}
+
 // A cross-fade draws the incoming representation at alpha a and the outgoing one at -(1 - a)
 // (kScreenDoorGlsl): the two keep disjoint pixels and together every pixel one of them would.
 // With one noise for both, a fraction min(a, 1 - a) showed neither (a ghost of the tree, the
