@@ -24,41 +24,46 @@ float hash13(vec3 p) {
 }
 )";
 
-constexpr const char* kTreeVertex = R"(#version 450 core
+// The lighting is worked out per vertex (it is diffuse only, so it varies slowly across a leaf
+// or a branch's facet), both sides of it for leaves, and the fragment shader picks a side: on
+// llvmpipe per-pixel lighting and the leaf hash were about 15 % of the time of drawing the
+// near, large trees true.
+constexpr const char* kTreeVertexHead = "#version 450 core\n";  // then kLighting
+constexpr const char* kTreeVertex = R"(
 layout(location = 0) in vec3 a_pos;
 layout(location = 1) in vec3 a_normal;
 layout(location = 2) in vec4 i_pos_scale;
 layout(location = 3) in vec4 i_rot_tint;
 uniform mat4 u_view_proj;
 uniform float u_height;
-out vec3 v_normal;
-out vec3 v_model_pos;
-out float v_rel_height;
-// Per instance, so flat: llvmpipe would interpolate them for every pixel.
-flat out float v_tint;
+uniform vec3 u_albedo;
+uniform int u_leaves;
+out vec3 v_front;  // lit colour of the side the normal points to
+out vec3 v_back;   // leaves: the other side (normal flipped)
+// Per instance or per leaf, so flat: llvmpipe would interpolate them for every pixel.
 flat out float v_alpha;
+flat out float v_leaf;  // leaves: this leaf's brightness variation
 void main() {
   v_alpha = i_rot_tint.w;
   float c = i_rot_tint.x, s = i_rot_tint.y;
   // Rotation about +Y by yaw (counter-clockwise seen from above).
   vec3 p = vec3(c * a_pos.x + s * a_pos.z, a_pos.y, -s * a_pos.x + c * a_pos.z);
-  vec3 n = vec3(c * a_normal.x + s * a_normal.z, a_normal.y, -s * a_normal.x + c * a_normal.z);
+  vec3 n = normalize(vec3(c * a_normal.x + s * a_normal.z, a_normal.y,
+                          -s * a_normal.x + c * a_normal.z));
   vec3 world = i_pos_scale.xyz + p * i_pos_scale.w;
-  v_normal = n;
-  v_model_pos = a_pos;
-  v_rel_height = a_pos.y / u_height;
-  v_tint = i_rot_tint.z;
+  float rel_height = a_pos.y / u_height;
+  vec3 albedo = u_albedo * i_rot_tint.z;
+  v_front = shade(albedo, n, rel_height);
+  v_back = u_leaves == 1 ? shade(albedo, -n, rel_height) : v_front;
+  v_leaf = u_leaves == 1 ? 0.8 + 0.4 * hash13(floor(a_pos * 4.0)) : 1.0;
   gl_Position = u_view_proj * vec4(world, 1.0);
 })";
 
 constexpr const char* kTreeFragmentHead = R"(#version 450 core
-in vec3 v_normal;
-in vec3 v_model_pos;
-in float v_rel_height;
-flat in float v_tint;
+in vec3 v_front;
+in vec3 v_back;
 flat in float v_alpha;
-uniform vec3 u_albedo;
-uniform int u_leaves;
+flat in float v_leaf;
 out vec4 o_colour;
 )";
 
@@ -69,11 +74,7 @@ void main() {
   if (abs(v_alpha) < 0.999) {
     if (fade_noise(v_alpha) >= abs(v_alpha)) discard;
   }
-  vec3 n = normalize(v_normal);
-  if (u_leaves == 1 && !gl_FrontFacing) n = -n;
-  vec3 albedo = u_albedo * v_tint;
-  if (u_leaves == 1) albedo *= 0.8 + 0.4 * hash13(floor(v_model_pos * 4.0));
-  o_colour = vec4(shade(albedo, n, v_rel_height), 1.0);
+  o_colour = vec4((gl_FrontFacing ? v_front : v_back) * v_leaf, 1.0);
 })";
 
 constexpr const char* kTerrainVertex = R"(#version 450 core
@@ -202,9 +203,9 @@ ForestRenderer::~ForestRenderer() {
 }
 
 bool ForestRenderer::init(std::string& error) {
-  const std::string frag =
-      std::string(kTreeFragmentHead) + kScreenDoorGlsl + kLighting + kTreeFragmentMain;
-  tree_prog_ = build_program(kTreeVertex, frag.c_str(), error);
+  const std::string vert = std::string(kTreeVertexHead) + kLighting + kTreeVertex;
+  const std::string frag = std::string(kTreeFragmentHead) + kScreenDoorGlsl + kTreeFragmentMain;
+  tree_prog_ = build_program(vert.c_str(), frag.c_str(), error);
   if (!tree_prog_) return false;
   terrain_prog_ = build_program(kTerrainVertex, kTerrainFragment, error);
   return terrain_prog_ != 0;
