@@ -7,9 +7,10 @@
 namespace canopy::gl {
 namespace {
 
-// Shared lighting: sun straight from above + hemispheric ambient + a height term that darkens
-// the inside/bottom of the crown. Everything depends on model-space data or n.y only, so it is
-// invariant under yaw (impostors stay valid across instances).
+// The trees' lighting (their vertex shader; bakes use it too): sun straight from above +
+// hemispheric ambient + a height term that darkens the inside/bottom of the crown. Everything
+// depends on model-space data or n.y only, so it is invariant under yaw (impostors stay valid
+// across instances).
 constexpr const char* kLighting = R"(
 vec3 shade(vec3 albedo, vec3 n, float rel_height) {
   float sun = max(n.y, 0.0);

@@ -158,15 +158,26 @@ std::vector<bool> coverage(const image::Image& m) {
   return out;
 }
 
+// Pixels of two coverage masks: in the first, in the second, in both and in either.
+struct MaskCounts {
+  size_t a = 0, b = 0, both = 0, either = 0;
+};
+MaskCounts count_masks(const std::vector<bool>& a, const std::vector<bool>& b) {
+  MaskCounts c;
+  for (size_t i = 0; i < a.size(); ++i) {  // masks of one frame size
+    c.a += a[i];
+    c.b += b[i];
+    c.both += a[i] && b[i];
+    c.either += a[i] || b[i];
+  }
+  return c;
+}
+
 // Intersection over union of two coverage masks.
 double iou(const std::vector<bool>& a, const std::vector<bool>& b, size_t& union_px) {
-  size_t inter = 0;
-  union_px = 0;
-  for (size_t i = 0; i < a.size(); ++i) {
-    inter += a[i] && b[i];
-    union_px += a[i] || b[i];
-  }
-  return union_px ? double(inter) / double(union_px) : 0.0;
+  const MaskCounts c = count_masks(a, b);
+  union_px = c.either;
+  return union_px ? double(c.both) / double(union_px) : 0.0;
 }
 
 // What the bake tests share: the forest on the GPU, a renderer, an atlas of one layer of 256
@@ -393,8 +404,10 @@ TEST_F(RenderGL, EveryMipLevelKeepsTheCoverage) {
       double sum = 0;
       for (size_t i = 3; i < rgba.size(); i += 4) sum += rgba[i];
       const double mean = sum / (255.0 * double(n) * double(n));
-      if (level == 0) mean0 = mean;
-      EXPECT_GT(mean0, 0.05) << "the tree covers part of the slot";
+      if (level == 0) {
+        mean0 = mean;
+        EXPECT_GT(mean0, 0.05) << "the tree covers part of the slot";
+      }
       EXPECT_NEAR(mean, mean0, 0.01) << "size " << atlas.size_of(size_class) << " level " << level;
       std::printf("size %d level %d (%dx%d): mean alpha %.4f\n", atlas.size_of(size_class), level,
                   n, n, mean);
@@ -443,43 +456,33 @@ TEST_F(RenderGL, CrossFadeHalvesTakeComplementaryPixels) {
     gl::Readback::read_now(fb, out);
     return coverage(out);
   };
-  const std::vector<bool> opaque_quad = quad(1.0f);
+  // The opaque tree and quad, once: what both ends of every fade are held to.
+  const image::Image opaque = trees({1.0f});
+  const auto covered = [](const std::vector<bool>& m) {
+    return size_t(std::count(m.begin(), m.end(), true));
+  };
+  const size_t n_full = covered(coverage(opaque)), q_full = covered(quad(1.0f));
+  EXPECT_GT(n_full, size_t(W * H) / 20) << "the tree covers a good part of the frame";
   for (float a : {0.25f, 0.5f, 0.8f}) {
     // The same tree at both ends of the fade: the frame is the opaque tree's, to the byte.
-    const image::Image opaque = trees({1.0f}), both = trees({a, -(1.0f - a)});
-    EXPECT_EQ(both.pixels, opaque.pixels) << "alpha " << a;
-    const std::vector<bool> in = coverage(trees({a})), out = coverage(trees({-(1.0f - a)})),
-                            full = coverage(opaque);
-    size_t n_in = 0, n_out = 0, n_full = 0, twice = 0;
-    for (size_t i = 0; i < full.size(); ++i) {
-      n_in += in[i];
-      n_out += out[i];
-      n_full += full[i];
-      twice += in[i] && out[i];
-    }
-    EXPECT_GT(n_full, size_t(W * H) / 20) << "the tree covers a good part of the frame";
-    EXPECT_EQ(twice, 0u) << "alpha " << a;
-    EXPECT_NEAR(double(n_in) / double(n_full), double(a), 0.05) << "alpha " << a;
-    EXPECT_NEAR(double(n_out) / double(n_full), 1.0 - double(a), 0.05) << "alpha " << a;
+    EXPECT_EQ(trees({a, -(1.0f - a)}).pixels, opaque.pixels) << "alpha " << a;
+    const MaskCounts t = count_masks(coverage(trees({a})), coverage(trees({-(1.0f - a)})));
+    EXPECT_EQ(t.both, 0u) << "alpha " << a;
+    EXPECT_NEAR(double(t.a) / double(n_full), double(a), 0.05) << "alpha " << a;
+    EXPECT_NEAR(double(t.b) / double(n_full), 1.0 - double(a), 0.05) << "alpha " << a;
 
     // Impostor quads: a texel of coverage c is kept by the incoming side where the noise is
     // under c * a and by the outgoing one where it is over 1 - c * (1 - a): never both.
-    const std::vector<bool> qin = quad(a), qout = quad(-(1.0f - a));
-    size_t q_twice = 0, q_union = 0, q_full = 0;
-    for (size_t i = 0; i < qin.size(); ++i) {
-      q_twice += qin[i] && qout[i];
-      q_union += qin[i] || qout[i];
-      q_full += opaque_quad[i];
-    }
-    EXPECT_EQ(q_twice, 0u) << "alpha " << a;
+    const MaskCounts qc = count_masks(quad(a), quad(-(1.0f - a)));
+    EXPECT_EQ(qc.both, 0u) << "alpha " << a;
     // Together as many pixels as the opaque quad (not the same ones: where texels are partly
     // covered, both are dithered, and the opaque quad cuts magnified edges at one half).
-    const double ratio = double(q_union) / double(std::max<size_t>(q_full, 1));
+    const double ratio = double(qc.either) / double(std::max<size_t>(q_full, 1));
     EXPECT_NEAR(ratio, 1.0, 0.05) << "alpha " << a;
     std::printf(
         "alpha %.2f: tree %zu + %zu of %zu px, none twice; quad halves %zu px against "
         "%zu opaque (%.3f), %zu twice\n",
-        double(a), n_in, n_out, n_full, q_union, q_full, ratio, q_twice);
+        double(a), t.a, t.b, n_full, qc.either, q_full, ratio, qc.both);
   }
   atlas.free(slot);
 }
