@@ -60,6 +60,7 @@ ConfigError apply_key(const std::string& k, const json& v, ServerConfig& c, std:
   if (k == "encoder_threads") return get_int(v, k, c.encoder_threads, e);
   if (k == "max_camera_rate") return get_int(v, k, c.max_camera_rate, e);
   if (k == "still_ms") return get_num(v, k, c.still_ms, e);
+  if (k == "latch_wait_ms") return get_num(v, k, c.latch_wait_ms, e);
   if (k == "idle_timeout_s") return get_num(v, k, c.idle_timeout_s, e);
   if (k == "half_open_s") return get_int(v, k, c.half_open_s, e);
   if (k == "allowed_origins") {
@@ -131,6 +132,8 @@ ConfigError validate(const ServerConfig& c, std::string& e) {
   if (!in(c.encoder_threads, 1, 16)) return fail(ConfigError::out_of_range, e, "config: encoder_threads must be 1..16");
   if (!in(c.max_camera_rate, 1, 10000)) return fail(ConfigError::out_of_range, e, "config: max_camera_rate must be 1..10000");
   if (!in(c.still_ms, 10.0, 10000.0)) return fail(ConfigError::out_of_range, e, "config: still_ms must be 10..10000");
+  if (!in(c.latch_wait_ms, 0.0, 50.0))
+    return fail(ConfigError::out_of_range, e, "config: latch_wait_ms must be 0..50");
   if (!in(c.idle_timeout_s, 1.0, 86400.0))
     return fail(ConfigError::out_of_range, e, "config: idle_timeout_s must be 1..86400");
   if (!in(c.half_open_s, 2, 3600)) return fail(ConfigError::out_of_range, e, "config: half_open_s must be 2..3600");

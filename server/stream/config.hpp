@@ -13,7 +13,7 @@
 //   max_target_fps, quality, moving_quality, min_quality, max_quality, allowed_origins
 //   (array of strings, exact Origin values; empty = any), token (access token; "" = none),
 //   scene, web_root, gl ("auto"|"device"|"surfaceless"), encoder_threads, max_camera_rate,
-//   still_ms, idle_timeout_s, half_open_s.
+//   still_ms, latch_wait_ms, idle_timeout_s, half_open_s.
 // DOES NOT
 //   Read files (the caller passes the text), touch sockets or GL. No secret is ever put into an
 //   error message.
@@ -49,6 +49,9 @@ struct ServerConfig {
   int encoder_threads = 2;
   int max_camera_rate = 240;
   double still_ms = 100.0;  // camera quiet this long -> the refined frame
+  // Longest wait, just before a moving frame is drawn, for a camera message that is due (never
+  // more than half the camera's interval; 0: never wait). See Pacer::latch_wait_until.
+  double latch_wait_ms = 8.0;
   // A session from which no protocol message (camera, ack, ping, settings) arrived for this long
   // is closed with 1008 "idle_timeout". Viewers ping every few seconds, so only dead clients go.
   double idle_timeout_s = 120.0;

@@ -154,7 +154,8 @@ ServerMetrics::ServerMetrics()
       plan_(time_buckets()),
       bake_(time_buckets()),
       draw_(time_buckets()),
-      readback_(time_buckets()) {}
+      readback_(time_buckets()),
+      latch_wait_(time_buckets()) {}
 
 void ServerMetrics::frame_sent(std::size_t bytes, double frame_s, double render_s, double encode_s,
                                double latency_s) {
@@ -205,6 +206,11 @@ void ServerMetrics::nonfinite_camera() {
 void ServerMetrics::camera_latched() {
   std::lock_guard lock(mu_);
   ++latched_;
+}
+
+void ServerMetrics::latch_waited(double seconds) {
+  std::lock_guard lock(mu_);
+  latch_wait_.observe(seconds);
 }
 
 void ServerMetrics::protocol_error() {
@@ -262,6 +268,9 @@ std::string ServerMetrics::prometheus(int sessions, int capacity) const {
               "frames only.");
   readback_.write(out, "canopy_render_readback_seconds",
                   "Part of render: reading the frame back to memory.");
+  latch_wait_.write(out, "canopy_render_latch_wait_seconds",
+                    "Part of render: waiting at the late latch for a camera message that was due "
+                    "(latch_wait_ms).");
   return out;
 }
 

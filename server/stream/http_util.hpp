@@ -88,6 +88,7 @@ class ServerMetrics {
   void session_timed_out();                        // idle timeout (1008 idle_timeout)
   void nonfinite_camera();                         // render thread: a pose that would give NaN
   void camera_latched();  // render thread: a frame drawn from a camera newer than it planned for
+  void latch_waited(double seconds);  // render thread: waited at the latch for a camera due
   void protocol_error();
   // Impostor cache totals (render thread): bytes the entries use, entries, and the GPU memory
   // the texture atlas holds (arrays, mips, bake depth), all bounded by the budget.
@@ -102,7 +103,7 @@ class ServerMetrics {
   std::uint64_t timed_out_ = 0, nonfinite_ = 0, latched_ = 0, floor_bound_ = 0;
   std::uint64_t cache_bytes_ = 0, cache_entries_ = 0, atlas_bytes_ = 0, budget_bytes_ = 0;
   Histogram frame_, render_, encode_, latency_;
-  Histogram plan_, bake_, draw_, readback_;
+  Histogram plan_, bake_, draw_, readback_, latch_wait_;
 };
 
 }  // namespace canopy::stream

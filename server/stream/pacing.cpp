@@ -18,8 +18,23 @@ std::int64_t Pacer::period_us() const {
 void Pacer::on_camera(std::int64_t now_us) {
   dirty_ = true;
   refine_pending_ = true;
+  if (camera_seen_) {
+    const std::int64_t gap = now_us - last_camera_us_;
+    if (gap > 0 && gap < kMaxIntervalUs)
+      interval_us_ = interval_us_ > 0 ? (3 * interval_us_ + gap) / 4 : gap;
+  }
   camera_seen_ = true;
   last_camera_us_ = now_us;
+}
+
+std::int64_t Pacer::latch_wait_until(std::int64_t now_us) const {
+  if (config_.latch_wait_us <= 0 || !camera_seen_ || interval_us_ <= 0) return now_us;
+  const std::int64_t max_wait = std::min(config_.latch_wait_us, interval_us_ / 2);
+  const std::int64_t due = last_camera_us_ + interval_us_ + kLatchSlackUs;
+  // Overdue (the camera stopped, or is late): nothing to predict. Too far: the camera in hand
+  // is fresh enough.
+  if (due <= now_us || due - now_us > max_wait) return now_us;
+  return due;
 }
 
 void Pacer::on_change() {

@@ -10,14 +10,16 @@
 //   enforces flow control: at most `max_in_flight` frames per session are either in the
 //   pipeline (rendering/encoding/waiting for the socket) or sent and not yet acked. A frame
 //   that was never acked stops counting after `ack_timeout_us`, so a client that does not ack
-//   still receives (fewer) frames. Also: RateWindow (messages per second) and ErrorBudget
-//   (SPEC.md section 6: 10 errors / 10 s, 10 replies / s).
+//   still receives (fewer) frames. At the late latch it says whether a camera message is due
+//   soon enough to wait for (latch_wait_until). Also: RateWindow (messages per second) and
+//   ErrorBudget (SPEC.md section 6: 10 errors / 10 s, 10 replies / s).
 // USAGE
 //   Pacer p({.target_fps = 30});
 //   p.on_camera(now);                            // a camera message arrived
 //   Decision d = p.decide(now);                  // kind none: wait for an event (or d.due_us)
 //   if (d.kind != FrameKind::none && d.due_us <= now) { p.on_render_start(d.kind, now); ... }
 //   p.on_sent(frame_id, now) / p.on_discarded() / p.on_ack(frame_id)
+//   if (p.latch_wait_until(now) > now) ...       // about to draw: a camera is due, wait for it
 // DOES NOT
 //   Lock, sleep, read a clock or know about sessions: every time is an argument (µs, any
 //   monotonic epoch), so the unit tests drive it with a fake clock.
@@ -41,6 +43,7 @@ struct PacerConfig {
   std::uint32_t max_in_flight = 2;      // pipeline + sent-but-unacked frames
   std::int64_t still_us = 100'000;      // camera quiet this long -> the refined frame is due
   std::int64_t ack_timeout_us = 1'000'000;  // an unacked frame stops blocking after this
+  std::int64_t latch_wait_us = 8'000;       // longest wait at the latch for a camera due (0: none)
 };
 
 struct Decision {
@@ -67,6 +70,15 @@ class Pacer {
   void on_sent(std::uint32_t frame_id, std::int64_t now_us);  // a pipeline frame hit the socket
   bool on_ack(std::uint32_t frame_id);         // false: not a frame in flight (ignored)
 
+  // The render thread is about to draw a moving frame from the newest camera (the late latch).
+  // If cameras arrive at a steady interval and the next is due within min(latch_wait_us, half
+  // that interval), the time to wait for it until; otherwise now_us (no wait). A camera half
+  // an interval old or more is then traded for one a fraction of a millisecond old, at the
+  // price of a wait no longer than that age: the frame's latency (camera received -> frame
+  // sent) drops by about the camera's age, and its send is later by the wait.
+  std::int64_t latch_wait_until(std::int64_t now_us) const;
+  std::int64_t camera_interval_us() const { return interval_us_; }  // 0: not known yet
+
   std::uint32_t queued() const { return queued_; }
   std::uint32_t unacked() const { return static_cast<std::uint32_t>(unacked_.size()); }
 
@@ -79,6 +91,10 @@ class Pacer {
   bool ever_started_ = false;
   std::int64_t last_camera_us_ = 0;
   bool camera_seen_ = false;
+  // Smoothed gap between camera messages, from gaps under kMaxIntervalUs (0: not known).
+  std::int64_t interval_us_ = 0;
+  static constexpr std::int64_t kMaxIntervalUs = 250'000;
+  static constexpr std::int64_t kLatchSlackUs = 500;  // past the predicted arrival
   // A frame this many periods behind its schedule starts a new one instead of being made up.
   static constexpr std::int64_t kCatchUpPeriods = 2;
   std::int64_t schedule_us_ = 0;  // when the next frame is due on the schedule (once started)

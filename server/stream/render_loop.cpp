@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <map>
 #include <unordered_map>
 
@@ -35,6 +36,8 @@ bool finite_camera(const scene::Camera& c, float aspect) {
       if (!std::isfinite(v[i][j]) || !std::isfinite(p[i][j])) return false;
   return true;
 }
+
+constexpr std::int64_t kNever = std::numeric_limits<std::int64_t>::max();
 
 std::uint32_t clamp_u32(double v) { return v <= 0 ? 0u : v >= 4e9 ? 4000000000u : std::uint32_t(v); }
 
@@ -137,16 +140,23 @@ void RenderLoop::render_main() {
     std::shared_ptr<Session> best;
     FrameKind best_kind = FrameKind::none;
     std::int64_t best_due = 0, wake = now + 100'000;
+    // The two earliest frames due (now or later): the latch may wait only until the other's.
+    std::int64_t first_due = kNever, second_due = kNever;
     for (const auto& s : sessions) {
       std::lock_guard lock(s->mu);
       if (s->closed) continue;
       const Decision d = s->pacer.decide(now);
+      if (d.kind != FrameKind::none) {
+        second_due = std::min(second_due, std::max(first_due, d.due_us));
+        first_due = std::min(first_due, d.due_us);
+      }
       if (d.kind != FrameKind::none && d.due_us <= now) {
         if (!best || d.due_us < best_due) best = s, best_kind = d.kind, best_due = d.due_us;
       } else if (d.due_us >= 0) {
         wake = std::min(wake, d.due_us);
       }
     }
+    const std::int64_t other_due = second_due;  // best's is the first
     if (now >= next_cache_report) {
       const auto cs = eng->cache().stats();  // one cache, shared by every session's planner
       metrics_.cache(cs.bytes, cs.entries, eng->atlas_bytes(), cs.budget_bytes);
@@ -205,8 +215,12 @@ void RenderLoop::render_main() {
     // the planner carries only unspent time into it, not the moving frames' debt.
     req.last_frame_ms = refined ? 0.0f : vit->second.last_frame_ms;
     // Late latching: a camera that arrived while the frame was planned and baked is the one it
-    // is drawn from (and echoes), so its latency counts the drawing only.
+    // is drawn from (and echoes), so its latency counts the drawing only. A moving frame first
+    // waits a little for a camera that is due (wait_for_due_camera): measured on the default
+    // forest at 800x600 with 60 cameras a second, latency p50 / p95 fell by about 5 / 4 ms at
+    // the same frame rate (docs/results.md, eighteenth run).
     req.refresh_camera = [&](scene::Camera& cam) {
+      if (!refined) wait_for_due_camera(*best, other_due);
       std::lock_guard lock(best->mu);
       if (best->camera_seq == job.header.camera_seq) return false;
       const scene::Camera newer = to_camera(best->pose);
@@ -254,6 +268,24 @@ void RenderLoop::render_main() {
   views.clear();
   fbs.clear();
   eng.reset();  // GL objects go before the context
+}
+
+void RenderLoop::wait_for_due_camera(Session& s, std::int64_t other_due) {
+  std::int64_t until = 0;
+  std::uint32_t seq = 0;
+  {
+    std::lock_guard lock(s.mu);
+    until = std::min(s.pacer.latch_wait_until(now_us()), other_due);
+    seq = s.camera_seq;
+  }
+  const std::int64_t t0 = now_us();
+  if (until <= t0) return;
+  while (!stop_ && now_us() < until) {
+    hub_.wait_render(until);  // woken by any event: only the new camera ends the wait
+    std::lock_guard lock(s.mu);
+    if (s.camera_seq != seq || s.closed) break;
+  }
+  metrics_.latch_waited(double(now_us() - t0) / 1e6);
 }
 
 void RenderLoop::push_job(Job job) {

@@ -4,7 +4,9 @@
 //   - render thread (one): creates the GL context, the Engine, one engine::View per session and
 //     one gl::Framebuffer per distinct frame size; all of them live and die on this thread.
 //     It serves sessions by deadline (earliest Pacer due time first), reads the pixels back
-//     synchronously and hands the RGBA image to the encoder queue.
+//     synchronously and hands the RGBA image to the encoder queue. Its only waits: for the
+//     next due frame (Hub::wait_render) and, at a moving frame's late latch, for a camera due
+//     within latch_wait_ms (never past another session's due frame).
 //   - encoder threads (`encoder_threads`, default 2): each owns a codec::JpegEncoder; they
 //     encode, put the frame into the session's outbox (newest only) and post the session to
 //     the Hub, which wakes the lws service thread (lws_cancel_service()).
@@ -64,6 +66,9 @@ class RenderLoop {
   };
   void render_main();
   void encode_main();
+  // The late latch of a moving frame: waits (at most until other_due, another session's frame)
+  // for a camera the session's Pacer says is due (Pacer::latch_wait_until).
+  void wait_for_due_camera(Session& s, std::int64_t other_due);
   void push_job(Job job);
   void deliver(Job& job, EncodedFrame frame);
 

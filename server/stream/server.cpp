@@ -561,6 +561,7 @@ void Server::Impl::handle(Connection& c, const proto::Hello& m) {
   pc.target_fps = cfg_.target_fps;
   pc.max_in_flight = limits_.max_frames_in_flight;
   pc.still_us = std::int64_t(cfg_.still_ms * 1000.0);
+  pc.latch_wait_us = std::int64_t(cfg_.latch_wait_ms * 1000.0);
   auto s = std::make_shared<Session>(c.id, pc);
   s->pose = spawn_;
   s->camera_seq = 0;

@@ -79,6 +79,22 @@ TEST(ServerConfig, ValidationCatchesRangesAndInconsistency) {
   check([](ServerConfig& c) { c.idle_timeout_s = 0; }, ConfigError::out_of_range);
   check([](ServerConfig& c) { c.idle_timeout_s = std::nan(""); }, ConfigError::out_of_range);
   check([](ServerConfig& c) { c.half_open_s = 1; }, ConfigError::out_of_range);
+  check([](ServerConfig& c) { c.latch_wait_ms = 0; }, ConfigError::none);  // never wait
+  check([](ServerConfig& c) { c.latch_wait_ms = -1; }, ConfigError::out_of_range);
+  check([](ServerConfig& c) { c.latch_wait_ms = 51; }, ConfigError::out_of_range);
+  check([](ServerConfig& c) { c.latch_wait_ms = std::nan(""); }, ConfigError::out_of_range);
+}
+
+TEST(ServerConfig, LatchWaitKey) {
+  ServerConfig c;
+  EXPECT_DOUBLE_EQ(c.latch_wait_ms, 8.0);
+  std::string err;
+  ASSERT_EQ(load_config_json(R"({"latch_wait_ms": 2.5})", c, err), ConfigError::none) << err;
+  EXPECT_DOUBLE_EQ(c.latch_wait_ms, 2.5);
+  EXPECT_EQ(load_config_json(R"({"latch_wait_ms": "2"})", c, err), ConfigError::bad_type);
+  c.latch_wait_ms = 60;
+  EXPECT_EQ(validate(c, err), ConfigError::out_of_range);
+  EXPECT_NE(err.find("latch_wait_ms"), std::string::npos) << err;
 }
 
 TEST(ServerConfig, TokenNeverAppearsInErrors) {

@@ -120,12 +120,14 @@ TEST(ServerMetrics, RenderPartsObserveOnlyWhatIsKnown) {
   untimed.floor_bound = true;
   m.render_parts(timed);
   m.render_parts(untimed);
+  m.latch_waited(0.004);
   const std::string t = m.prometheus(1, 8);
   for (const char* line :
        {"canopy_render_plan_seconds_count 2\n", "canopy_render_readback_seconds_count 2\n",
         "canopy_frames_floor_bound_total 1\n", "canopy_render_bake_seconds_count 1\n",
         "canopy_render_draw_seconds_count 1\n", "canopy_render_draw_seconds_sum 0.03",
-        "canopy_render_plan_seconds_sum 0.003"})
+        "canopy_render_plan_seconds_sum 0.003", "canopy_render_latch_wait_seconds_count 1\n",
+        "canopy_render_latch_wait_seconds_sum 0.004\n"})
     EXPECT_TRUE(has(t, line)) << line;
 }
 

@@ -248,6 +248,70 @@ TEST(Pacer, TargetFpsChangeChangesPeriodAndBadValuesFallBack) {
   EXPECT_DOUBLE_EQ(p.target_fps(), 30.0);
 }
 
+// Cameras every `gap` µs from t = 0 to `last` (inclusive).
+void feed_cameras(Pacer& p, std::int64_t gap, std::int64_t last) {
+  for (std::int64_t t = 0; t <= last; t += gap) p.on_camera(t);
+}
+
+TEST(Pacer, LatchWaitsOnlyForACameraDueWithinHalfItsInterval) {
+  Pacer p;  // latch_wait_us 8 ms
+  EXPECT_EQ(p.latch_wait_until(5 * kMs), 5 * kMs) << "no camera yet";
+  p.on_camera(0);
+  EXPECT_EQ(p.camera_interval_us(), 0);
+  EXPECT_EQ(p.latch_wait_until(14 * kMs), 14 * kMs) << "one camera: no interval to predict from";
+  // 60 cameras a second: the last at 1,000,020 µs, the next due about 16,667 µs later.
+  const std::int64_t gap = 16'667, last = 60 * gap;
+  feed_cameras(p, gap, last);
+  EXPECT_NEAR(double(p.camera_interval_us()), double(gap), 1.0);
+  const std::int64_t due = last + p.camera_interval_us() + 500;  // 0.5 ms past the prediction
+  EXPECT_EQ(p.latch_wait_until(last + 2 * kMs), last + 2 * kMs) << "fresh: 15 ms to the next";
+  EXPECT_EQ(p.latch_wait_until(due - 8 * kMs - 1), due - 8 * kMs - 1) << "just over 8 ms to wait";
+  EXPECT_EQ(p.latch_wait_until(due - 8 * kMs), due) << "8 ms: wait";
+  EXPECT_EQ(p.latch_wait_until(last + 14 * kMs), due);
+  EXPECT_EQ(p.latch_wait_until(due), due) << "due now: no wait";
+  EXPECT_EQ(p.latch_wait_until(last + 20 * kMs), last + 20 * kMs) << "overdue: nothing to wait for";
+  EXPECT_EQ(p.latch_wait_until(last + 500 * kMs), last + 500 * kMs) << "the camera stopped";
+}
+
+TEST(Pacer, LatchWaitIsBoundedByHalfTheIntervalAndTheConfig) {
+  // 100 cameras a second: at most 5 ms (half the interval), though the config allows 8.
+  Pacer fast;
+  feed_cameras(fast, 10 * kMs, 500 * kMs);
+  const std::int64_t due = 510 * kMs + 500;
+  EXPECT_EQ(fast.latch_wait_until(due - 5 * kMs - 1), due - 5 * kMs - 1);
+  EXPECT_EQ(fast.latch_wait_until(due - 5 * kMs), due);
+  // 30 cameras a second with latch_wait_us 2 ms: the config bounds it.
+  Pacer capped({.latch_wait_us = 2 * kMs});
+  feed_cameras(capped, 33 * kMs, 990 * kMs);
+  const std::int64_t due30 = (990 + 33) * kMs + 500;
+  EXPECT_EQ(capped.latch_wait_until(due30 - 2 * kMs - 1), due30 - 2 * kMs - 1);
+  EXPECT_EQ(capped.latch_wait_until(due30 - 2 * kMs), due30);
+  // latch_wait_us 0: never.
+  Pacer off({.latch_wait_us = 0});
+  feed_cameras(off, 16 * kMs, 960 * kMs);
+  for (std::int64_t now = 960 * kMs; now < 990 * kMs; now += 100)
+    EXPECT_EQ(off.latch_wait_until(now), now);
+  // Whatever the moment, a wait never passes the bound.
+  for (std::int64_t now = 500 * kMs; now < 530 * kMs; now += 37) {
+    const std::int64_t until = fast.latch_wait_until(now);
+    EXPECT_GE(until, now);
+    EXPECT_LE(until - now, 5 * kMs);
+  }
+}
+
+TEST(Pacer, CameraIntervalIgnoresPausesAndRepeats) {
+  Pacer p;
+  feed_cameras(p, 1'000 * kMs, 5'000 * kMs);  // one a second: pauses, not an interval
+  EXPECT_EQ(p.camera_interval_us(), 0);
+  EXPECT_EQ(p.latch_wait_until(5'900 * kMs), 5'900 * kMs);
+  p.on_camera(5'000 * kMs);  // the same moment again (two messages in one read): no gap
+  EXPECT_EQ(p.camera_interval_us(), 0);
+  for (int k = 1; k <= 20; ++k) p.on_camera(5'000 * kMs + k * 20 * kMs);
+  EXPECT_NEAR(double(p.camera_interval_us()), double(20 * kMs), 1.0);
+  p.on_camera(5'400 * kMs + 600 * kMs);  // a pause of 0.6 s: the interval stays
+  EXPECT_NEAR(double(p.camera_interval_us()), double(20 * kMs), 1.0);
+}
+
 TEST(RateWindow, LimitsPerSecondAndReportsOncePerWindow) {
   RateWindow r(3);
   EXPECT_TRUE(r.allow(0));
