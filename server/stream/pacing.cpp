@@ -20,7 +20,7 @@ void Pacer::on_camera(std::int64_t now_us) {
   refine_pending_ = true;
   if (camera_seen_) {
     const std::int64_t gap = now_us - last_camera_us_;
-    if (gap > 0 && gap < kMaxIntervalUs)
+    if (gap >= kMinIntervalUs && gap < kMaxIntervalUs)
       interval_us_ = interval_us_ > 0 ? (3 * interval_us_ + gap) / 4 : gap;
   }
   camera_seen_ = true;

@@ -91,9 +91,10 @@ class Pacer {
   bool ever_started_ = false;
   std::int64_t last_camera_us_ = 0;
   bool camera_seen_ = false;
-  // Smoothed gap between camera messages, from gaps under kMaxIntervalUs (0: not known).
+  // Smoothed gap between camera messages, from gaps of kMinIntervalUs to kMaxIntervalUs (0:
+  // not known): shorter ones are messages read together, longer ones pauses.
   std::int64_t interval_us_ = 0;
-  static constexpr std::int64_t kMaxIntervalUs = 250'000;
+  static constexpr std::int64_t kMinIntervalUs = 1'000, kMaxIntervalUs = 250'000;
   static constexpr std::int64_t kLatchSlackUs = 500;  // past the predicted arrival
   // A frame this many periods behind its schedule starts a new one instead of being made up.
   static constexpr std::int64_t kCatchUpPeriods = 2;

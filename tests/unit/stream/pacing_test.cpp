@@ -310,6 +310,8 @@ TEST(Pacer, CameraIntervalIgnoresPausesAndRepeats) {
   EXPECT_NEAR(double(p.camera_interval_us()), double(20 * kMs), 1.0);
   p.on_camera(5'400 * kMs + 600 * kMs);  // a pause of 0.6 s: the interval stays
   EXPECT_NEAR(double(p.camera_interval_us()), double(20 * kMs), 1.0);
+  p.on_camera(6'000 * kMs + 500);  // read together with the one before: not a gap either
+  EXPECT_NEAR(double(p.camera_interval_us()), double(20 * kMs), 1.0);
 }
 
 TEST(RateWindow, LimitsPerSecondAndReportsOncePerWindow) {
