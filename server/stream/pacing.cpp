@@ -29,6 +29,9 @@ void Pacer::on_camera(std::int64_t now_us) {
 
 std::int64_t Pacer::latch_wait_until(std::int64_t now_us) const {
   if (config_.latch_wait_us <= 0 || !camera_seen_ || interval_us_ <= 0) return now_us;
+  // A frame that started behind its schedule (frames running over their period, at their
+  // floors on a slow host) is not delayed further: there the wait would only cost frames.
+  if (start_lateness_us_ > period_us() / kLateFraction) return now_us;
   const std::int64_t max_wait = std::min(config_.latch_wait_us, interval_us_ / 2);
   const std::int64_t due = last_camera_us_ + interval_us_ + kLatchSlackUs;
   // Overdue (the camera stopped, or is late): nothing to predict. Too far: the camera in hand
@@ -83,6 +86,7 @@ void Pacer::on_render_start(FrameKind kind, std::int64_t now_us) {
   // frames to overruns the planner had already repaid. A frame that far behind (a stall, or
   // the first after an idle spell) starts a new schedule rather than a burst of catch-up frames.
   const std::int64_t period = period_us();
+  start_lateness_us_ = ever_started_ ? now_us - schedule_us_ : 0;
   const bool on_schedule = ever_started_ && now_us - schedule_us_ < kCatchUpPeriods * period;
   schedule_us_ = (on_schedule ? schedule_us_ : now_us) + period;
   earliest_us_ = now_us + period / 2;

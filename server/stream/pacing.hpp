@@ -71,8 +71,9 @@ class Pacer {
   bool on_ack(std::uint32_t frame_id);         // false: not a frame in flight (ignored)
 
   // The render thread is about to draw a moving frame from the newest camera (the late latch).
-  // If cameras arrive at a steady interval and the next is due within min(latch_wait_us, half
-  // that interval), the time to wait for it until; otherwise now_us (no wait). A camera half
+  // If cameras arrive at a steady interval, the next is due within min(latch_wait_us, half
+  // that interval) and the frame did not start over a quarter period behind its schedule, the
+  // time to wait for it until; otherwise now_us (no wait). A camera half
   // an interval old or more is then traded for one a fraction of a millisecond old, at the
   // price of a wait no longer than that age: the frame's latency (camera received -> frame
   // sent) drops by about the camera's age, and its send is later by the wait.
@@ -96,6 +97,10 @@ class Pacer {
   std::int64_t interval_us_ = 0;
   static constexpr std::int64_t kMinIntervalUs = 1'000, kMaxIntervalUs = 250'000;
   static constexpr std::int64_t kLatchSlackUs = 500;  // past the predicted arrival
+  // How far behind its schedule the last frame started (negative: early), set by
+  // on_render_start; over period / kLateFraction, latch_wait_until does not wait.
+  std::int64_t start_lateness_us_ = 0;
+  static constexpr std::int64_t kLateFraction = 4;
   // A frame this many periods behind its schedule starts a new one instead of being made up.
   static constexpr std::int64_t kCatchUpPeriods = 2;
   std::int64_t schedule_us_ = 0;  // when the next frame is due on the schedule (once started)

@@ -48,15 +48,10 @@ std::uint32_t clamp_u32(double v) { return v <= 0 ? 0u : v >= 4e9 ? 4000000000u 
 // scene quality (docs/results.md, sixteenth run).
 constexpr double kMovingBudgetFraction = 0.99;
 
-// The latch wait is skipped while a session's smoothed moving frame time is over this many
-// periods.
-constexpr float kKeepingUp = 1.1f;
-
 struct ViewState {
   engine::View view;
   float last_frame_ms = 0.0f;  // render + readback, plus the loop's own time before the next
-  scene::Camera last_good;  // the last pose that passed finite_camera
-  float mean_frame_ms = 0.0f;  // moving frames' render_ms, smoothed (0: none yet)
+  scene::Camera last_good;     // the last pose that passed finite_camera
 };
 
 }  // namespace
@@ -145,14 +140,15 @@ void RenderLoop::render_main() {
     std::shared_ptr<Session> best;
     FrameKind best_kind = FrameKind::none;
     std::int64_t best_due = 0, wake = now + 100'000;
-    // The two earliest frames due (now or later): the latch may wait only until the other's.
-    std::int64_t first_due = kNever, second_due = kNever;
+    // The two earliest frames due (now or later): best's is the first, and its latch may wait
+    // only until the other's.
+    std::int64_t first_due = kNever, other_due = kNever;
     for (const auto& s : sessions) {
       std::lock_guard lock(s->mu);
       if (s->closed) continue;
       const Decision d = s->pacer.decide(now);
       if (d.kind != FrameKind::none) {
-        second_due = std::min(second_due, std::max(first_due, d.due_us));
+        other_due = std::min(other_due, std::max(first_due, d.due_us));
         first_due = std::min(first_due, d.due_us);
       }
       if (d.kind != FrameKind::none && d.due_us <= now) {
@@ -161,7 +157,6 @@ void RenderLoop::render_main() {
         wake = std::min(wake, d.due_us);
       }
     }
-    const std::int64_t other_due = second_due;  // best's is the first
     if (now >= next_cache_report) {
       const auto cs = eng->cache().stats();  // one cache, shared by every session's planner
       metrics_.cache(cs.bytes, cs.entries, eng->atlas_bytes(), cs.budget_bytes);
@@ -224,12 +219,8 @@ void RenderLoop::render_main() {
     // waits a little for a camera that is due (wait_for_due_camera): measured on the default
     // forest at 800x600 with 60 cameras a second, latency p50 / p95 fell by about 5 / 4 ms at
     // the same frame rate (docs/results.md, eighteenth run).
-    // Not while frames run clearly over their period (a slow spell, frames at their floors):
-    // there the wait would only cost frames.
-    const bool keeping_up =
-        double(vit->second.mean_frame_ms) * set.target_fps < double(kKeepingUp) * 1000.0;
     req.refresh_camera = [&](scene::Camera& cam) {
-      if (!refined && keeping_up) wait_for_due_camera(*best, other_due);
+      if (!refined) wait_for_due_camera(*best, other_due);
       std::lock_guard lock(best->mu);
       if (best->camera_seq == job.header.camera_seq) return false;
       const scene::Camera newer = to_camera(best->pose);
@@ -256,10 +247,6 @@ void RenderLoop::render_main() {
     parts.floor_bound = st.floor_bound;
     metrics_.render_parts(parts);
     vit->second.last_frame_ms = float(job.render_ms);
-    if (!refined) {
-      float& mean = vit->second.mean_frame_ms;
-      mean = mean > 0.0f ? 0.9f * mean + 0.1f * float(job.render_ms) : float(job.render_ms);
-    }
     prev_end = t1;
     prev_id = best->id;
     const impostor::MetricsReport m = vit->second.view.metrics();

@@ -299,6 +299,21 @@ TEST(Pacer, LatchWaitIsBoundedByHalfTheIntervalAndTheConfig) {
   }
 }
 
+TEST(Pacer, LatchDoesNotDelayAFrameThatStartedLate) {
+  Pacer p;  // 30 FPS: a period of 33,333 µs, so "late" is over 8,333 µs behind the schedule
+  const std::int64_t period = p.period_us();
+  p.on_render_start(FrameKind::moving, 0);  // the schedule: the next frame at one period
+  p.on_render_start(FrameKind::moving, period + 9 * kMs);  // 9 ms behind it
+  const std::int64_t gap = 16'667, last = 60 * gap;
+  feed_cameras(p, gap, last);
+  const std::int64_t due = last + p.camera_interval_us() + 500;
+  EXPECT_EQ(p.latch_wait_until(last + 14 * kMs), last + 14 * kMs) << "a late frame: no wait";
+  p.on_render_start(FrameKind::moving, 2 * period + 8 * kMs);  // 8 ms behind: not late
+  EXPECT_EQ(p.latch_wait_until(last + 14 * kMs), due);
+  p.on_render_start(FrameKind::moving, 3 * period - 10 * kMs);  // early, making up
+  EXPECT_EQ(p.latch_wait_until(last + 14 * kMs), due);
+}
+
 TEST(Pacer, CameraIntervalIgnoresPausesAndRepeats) {
   Pacer p;
   feed_cameras(p, 1'000 * kMs, 5'000 * kMs);  // one a second: pauses, not an interval
