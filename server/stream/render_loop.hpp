@@ -6,8 +6,8 @@
 //     It serves sessions by deadline (earliest Pacer due time first), reads the pixels back
 //     synchronously and hands the RGBA image to the encoder queue. Its only waits: for the
 //     next due frame (Hub::wait_render) and, at a moving frame's late latch, for a camera due
-//     within latch_wait_ms (never past another session's due frame, and not while the
-//     session's frames run over their period).
+//     within latch_wait_ms (never past another session's due frame, and not in a frame that
+//     started behind its schedule).
 //   - encoder threads (`encoder_threads`, default 2): each owns a codec::JpegEncoder; they
 //     encode, put the frame into the session's outbox (newest only) and post the session to
 //     the Hub, which wakes the lws service thread (lws_cancel_service()).
