@@ -1,5 +1,5 @@
 # Executables: canopy-bench (now), canopy-server (stream/ + app/).
-add_library(canopy_cli cli.cpp)
+add_library(canopy_cli cli.cpp host_load.cpp)
 target_include_directories(canopy_cli PUBLIC ${PROJECT_SOURCE_DIR}/server)
 target_link_libraries(canopy_cli PRIVATE canopy_options)
 

@@ -9,10 +9,13 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <numeric>
+#include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "app/cli.hpp"
+#include "app/host_load.hpp"
 #include "engine/engine.hpp"
 #include "gl/context.hpp"
 #include "gl/readback.hpp"
@@ -45,6 +48,8 @@ Drives a camera path over the scene offscreen (headless EGL) and writes a JSON r
   --gl auto|device|surfaceless   EGL platform (default auto)
   --quiet                 no progress line
   --help                  this text
+The report's "host" says how the machine's CPU was shared during the run (this process, other
+processes, idle, and steal: time a hypervisor gave other guests); a busy host is noted on stderr.
 Exit codes: 0 ok, 1 runtime failure, 2 bad usage, 3 file error.)";
 
 struct Options {
@@ -189,6 +194,7 @@ int run(const Options& o) {
   size_t true_objects = 0, impostor_objects = 0;
   double sum_terrain = 0, sum_true = 0, sum_quads = 0, sum_tris = 0, sum_plan = 0, sum_bake = 0,
          sum_draw = 0, sum_bakes = 0, sum_critical = 0, sum_clusters = 0;
+  const app::HostSample host_before = app::sample_host();
   const Clock::time_point start = Clock::now();
   for (;;) {
     const double t_s = o.fixed_dt > 0 ? double(frames) * o.fixed_dt
@@ -273,6 +279,7 @@ int run(const Options& o) {
   }
   while (readback.finish(frame_img)) {}
   if (tty) std::fputc('\n', stderr);
+  const std::optional<app::HostLoad> host = app::host_load(host_before, app::sample_host());
 
   const double total_s = std::accumulate(frame_ms.begin(), frame_ms.end(), 0.0) / 1000.0;
   const impostor::MetricsReport m = view.metrics();
@@ -353,6 +360,8 @@ int run(const Options& o) {
                       {"true_frame_ms_mean", mean(ref_ms)},
                       {"speedup_vs_true", mean(ref_ms) / std::max(1e-9, mean(frame_ms))}};
   }
+  // What else ran: a slow run on a shared host is explained by its load, not guessed at.
+  j["host"] = app::host_json<nlohmann::json>(host, std::thread::hardware_concurrency());
   if (frame_log.is_open()) {
     frame_log.close();
     if (!frame_log) return frame_log_error();
@@ -361,6 +370,8 @@ int run(const Options& o) {
   std::fprintf(stderr, "canopy-bench: %s %lld frames, %.2f FPS mean, p95 %.1f ms -> %s\n",
                engine::mode_name(o.mode), frames, j["fps"]["mean"].get<double>(),
                j["frame_ms"]["p95"].get<double>(), o.report.c_str());
+  if (host && !app::busy_note(*host).empty())
+    std::fprintf(stderr, "canopy-bench: note: %s\n", app::busy_note(*host).c_str());
   return 0;
 }
 

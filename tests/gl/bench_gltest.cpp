@@ -115,7 +115,8 @@ TEST(BenchCli, ShortImpostorRunWritesTheWholeReport) {
                           "impostor_renders",
                           "cache",
                           "reference",
-                          "floor_bound_fraction"})
+                          "floor_bound_fraction",
+                          "host"})
     EXPECT_TRUE(j.contains(key)) << key;
   EXPECT_EQ(j["mode"], "impostor");
   EXPECT_EQ(j["instances"], 12);
@@ -131,6 +132,15 @@ TEST(BenchCli, ShortImpostorRunWritesTheWholeReport) {
   EXPECT_GT(j["impostor_renders"].get<int>(), 0);
   EXPECT_GE(j["floor_bound_fraction"].get<double>(), 0.0);
   EXPECT_LE(j["floor_bound_fraction"].get<double>(), 1.0);
+  if (!j["host"].is_null()) {  // Linux: the machine's CPU shares during the run
+    const auto& host = j["host"];
+    const double sum = host["own_cpu_fraction"].get<double>() +
+                       host["other_cpu_fraction"].get<double>() +
+                       host["idle_fraction"].get<double>() + host["steal_fraction"].get<double>();
+    EXPECT_NEAR(sum, 1.0, 1e-6);
+    EXPECT_GT(host["own_cpu_fraction"].get<double>(), 0.0) << "the bench itself ran";
+    EXPECT_GE(host["cpus"].get<int>(), 1);
+  }
   EXPECT_LE(j["cache"]["bytes"].get<double>(), 8.0 * 1024 * 1024) << "cache_mb respected";
   EXPECT_EQ(j["reference"]["frames_compared"], 4);
   EXPECT_GT(j["reference"]["psnr_db_mean"].get<double>(), 10.0);
