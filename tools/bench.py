@@ -24,6 +24,7 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BENCH = os.environ.get("CANOPY_BENCH") or os.path.join(ROOT, "build", "bin", "canopy-bench")
 SCENES = os.path.join(ROOT, "server", "scenes")
+HOSTS = []  # every report's "host" (the machine's CPU shares during that run)
 
 
 def run(args, scene, mode, target, duration, extra=()):
@@ -40,7 +41,19 @@ def run(args, scene, mode, target, duration, extra=()):
           file=sys.stderr, flush=True)
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
     with open(report) as f:
-        return json.load(f)
+        j = json.load(f)
+    if j.get("host"):
+        HOSTS.append(j["host"])
+    return j
+
+
+def host_summary():
+    """One line on the machine's load over the runs: a slow run is explained, not guessed at."""
+    if not HOSTS:
+        return "host load: not measured (no /proc/stat)"
+    span = lambda k: "%.0f-%.0f %%" % (100 * min(h[k] for h in HOSTS), 100 * max(h[k] for h in HOSTS))
+    return ("host load over the %d runs: steal (CPU the hypervisor gave other guests) %s, other "
+            "processes %s of the CPU" % (len(HOSTS), span("steal_fraction"), span("other_cpu_fraction")))
 
 
 def fmt(v, spec="%.1f"):
@@ -102,7 +115,8 @@ def standard(args):
     runs = [(os.path.join(SCENES, "thesis-23k-160.json"), 20),
             (os.path.join(SCENES, "thesis-4k-1280.json"), 20)]
     lines, renderer = pairs(args, runs)
-    print("\n" + "\n".join(lines) + "\n\nrenderer: %s; machine: %s" % (renderer, machine()))
+    print("\n" + "\n".join(lines) + "\n\nrenderer: %s; machine: %s\n%s" % (renderer, machine(),
+                                                                       host_summary()))
 
 
 def thesis(args):
@@ -116,8 +130,9 @@ def thesis(args):
     lines, renderer = pairs(args, runs)
     out = os.path.join(args.out, "thesis-tables.md")
     with open(out, "w") as f:
-        f.write("Renderer: %s\n\nMachine: %s\n\n%s\n" % (renderer, machine(), "\n".join(lines)))
-    print("\n".join(lines) + "\n\nwritten: " + os.path.relpath(out, ROOT))
+        f.write("Renderer: %s\n\nMachine: %s\n\n%s\n\n%s\n" % (renderer, machine(), "\n".join(lines),
+                                                         host_summary()))
+    print("\n".join(lines) + "\n\n" + host_summary() + "\nwritten: " + os.path.relpath(out, ROOT))
 
 
 def trade(args):
@@ -141,8 +156,9 @@ def trade(args):
         for r in rows:
             f.write("%g %.4f %.4f %s\n" % (r[0], r[1], r[2], "NaN" if r[3] is None else "%.3f" % r[3]))
     with open(base + ".md", "w") as f:
-        f.write("Scene: %s, %dx%d, renderer %s\n\n%s\n" % (os.path.relpath(scene, ROOT), args.width,
-                                                           args.height, t["renderer"], "\n".join(table)))
+        f.write("Scene: %s, %dx%d, renderer %s\n\n%s\n\n%s\n" % (
+            os.path.relpath(scene, ROOT), args.width, args.height, t["renderer"], "\n".join(table),
+            host_summary()))
     gp = """set terminal pngcairo size 900,540 font ',11'
 set output '%s.png'
 set title 'Speed/accuracy trade: %s (true geometry: %.2f FPS)'
@@ -158,8 +174,8 @@ plot '%s.dat' using 2:3 with linespoints lw 2 pt 7 title 'failure rate', \\
      '' using 2:3:(sprintf('%%g', $1)) with labels offset 0,1 notitle
 """ % (base, os.path.basename(scene), t["fps"]["mean"], base)
     subprocess.run(["gnuplot"], input=gp.encode(), check=True)
-    print("\n".join(table) + "\n\nwritten: %s.md, %s.png" % (os.path.relpath(base, ROOT),
-                                                             os.path.relpath(base, ROOT)))
+    print("\n".join(table) + "\n\n%s\nwritten: %s.md, %s.png" % (
+        host_summary(), os.path.relpath(base, ROOT), os.path.relpath(base, ROOT)))
 
 
 def planners(args):
@@ -193,7 +209,7 @@ def planners(args):
         target = round(achieved[p], 1)
         if target > 0:
             one("gremm", target, "gremm at %s's rate" % p)
-    print("\n".join(table))
+    print("\n".join(table) + "\n\n" + host_summary())
 
 
 def main():

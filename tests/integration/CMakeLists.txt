@@ -21,5 +21,5 @@ endif()
 # stream_measure: the issue-5 measurement client (not a test): see stream_measure.cpp.
 if(TARGET canopy-server)
   add_executable(stream_measure stream_measure.cpp)
-  target_link_libraries(stream_measure PRIVATE canopy_itest_client canopy_protocol nlohmann_json::nlohmann_json canopy_options)
+  target_link_libraries(stream_measure PRIVATE canopy_itest_client canopy_cli canopy_protocol nlohmann_json::nlohmann_json canopy_options)
 endif()

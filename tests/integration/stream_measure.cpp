@@ -9,9 +9,12 @@
 #include <cstdlib>
 #include <cstring>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
+#include "app/host_load.hpp"
 #include "protocol/protocol.hpp"
 #include "ws_client.hpp"
 
@@ -154,6 +157,7 @@ int main(int argc, char** argv) {
   const auto warmup = start + std::chrono::seconds(2);
   std::size_t frames = 0, refined = 0;
   Clock::time_point measure_start{};
+  canopy::app::HostSample host_before;
   const proto::CameraPose spawn = welcome.spawn;
   while (Clock::now() - start < std::chrono::duration<double>(seconds + 2)) {
     const auto now = Clock::now();
@@ -191,7 +195,10 @@ int main(int argc, char** argv) {
     const auto& fh = std::get<proto::DecodedHeader>(d).header;
     ws.send_text(proto::serialize(proto::ClientMessage{proto::Ack{fh.frame_id}}));
     if (Clock::now() < warmup) continue;
-    if (frames == 0) measure_start = Clock::now();
+    if (frames == 0) {
+      measure_start = Clock::now();
+      host_before = canopy::app::sample_host();
+    }
     ++frames;
     const bool is_refined = (fh.flags & proto::kFlagRefined) != 0;
     refined += is_refined ? 1 : 0;
@@ -208,6 +215,8 @@ int main(int argc, char** argv) {
     bytes.push_back(double(m.data.size()));
   }
   const double secs = std::chrono::duration<double>(Clock::now() - measure_start).count();
+  const std::optional<canopy::app::HostLoad> host =
+      canopy::app::host_load(host_before, canopy::app::sample_host());  // empty with no frame
   nlohmann::json j;
   j["width"] = w;
   j["height"] = h;
@@ -245,6 +254,14 @@ int main(int argc, char** argv) {
     if (count > 0) parts[part] = 1000.0 * sum / count;
   }
   j["server_render_parts_mean_ms"] = parts;
+  // The machine over the measured seconds. "other" is the server (and anything else that ran);
+  // steal is CPU time the hypervisor gave to other guests, which slows the server too.
+  j["host"] = canopy::app::host_json<nlohmann::json>(host, std::thread::hardware_concurrency());
+  if (host && host->steal > canopy::app::kBusySteal)
+    std::fprintf(
+        stderr,
+        "stream_measure: note: the hypervisor took %.0f %% of the CPU (steal) during the run\n",
+        100 * host->steal);
   std::printf("%s\n", j.dump(2).c_str());
   return 0;
 }
