@@ -1,6 +1,6 @@
 # canopy-load: scripted camera clients (libwebsockets client API) for load tests.
 # Library canopy_load (everything but main, unit-tested in tests/unit/load/) + the executable.
-foreach(_dep canopy_protocol canopy_scene canopy_codec canopy_image)
+foreach(_dep canopy_protocol canopy_scene canopy_codec canopy_image canopy_cli)
   if(NOT TARGET ${_dep})
     message(WARNING "canopy-load skipped: ${_dep} is not configured (add its module to CANOPY_ONLY)")
     return()
@@ -12,7 +12,7 @@ add_library(canopy_load STATIC stats.cpp options.cpp script.cpp runner.cpp repor
 # Public include dir = tests/, so users write #include "load/load.hpp".
 target_include_directories(canopy_load PUBLIC ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(canopy_load
-  PUBLIC canopy_protocol canopy_scene canopy_image nlohmann_json::nlohmann_json
+  PUBLIC canopy_protocol canopy_scene canopy_image canopy_cli nlohmann_json::nlohmann_json
   PRIVATE canopy_codec PkgConfig::LWS canopy_options)
 
 add_executable(canopy-load main.cpp)

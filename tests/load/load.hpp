@@ -5,8 +5,9 @@
 //   well-behaved protocol v1 client: hello, settings (size, target FPS), camera updates at a
 //   steady rate along a scripted path, an ack for every frame. It measures, per client and in
 //   total: frames and frames/s, camera->frame latency from the echoed seq (p50/p95/p99/max),
-//   bytes/s, errors, close codes and reconnects; writes a JSON report, a summary table and,
-//   for --sweep, a capacity curve (table + PNG).
+//   bytes/s, errors, close codes and reconnects, and how this machine's CPU was shared over
+//   each step (app/host_load.hpp); writes a JSON report, a summary table and, for --sweep, a
+//   capacity curve (table + PNG).
 //
 // USAGE
 //   canopy-load --url ws://127.0.0.1:8080/ws --clients 8 --duration 30 --report r.json

@@ -145,6 +145,13 @@ TEST(LoadServer, FourClientsFiveSecondsAllGetFramesNoErrors) {
     EXPECT_GE(c["latency_ms"].at("p95").get<double>(), c["latency_ms"].at("p50").get<double>());
     EXPECT_GT(c.at("cameras_sent").get<int>(), 0);
   }
+  if (!step.at("host").is_null()) {  // Linux: this machine's CPU over the step, shares sum to 1
+    const nlohmann::json& h = step["host"];
+    EXPECT_NEAR(h.at("own_cpu_fraction").get<double>() + h.at("other_cpu_fraction").get<double>() +
+                    h.at("idle_fraction").get<double>() + h.at("steal_fraction").get<double>(),
+                1.0, 1e-6);
+    EXPECT_GT(h["other_cpu_fraction"].get<double>(), 0.0) << "the server rendered on this machine";
+  }
   const nlohmann::json& t = step.at("totals");
   EXPECT_GT(t.at("fps").get<double>(), 0.0);
   EXPECT_EQ(t.at("clients_with_frames"), 4);

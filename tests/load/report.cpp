@@ -9,6 +9,7 @@
 #include <sstream>
 #include <string>
 #include <string_view>
+#include <thread>
 
 namespace canopy::load {
 
@@ -218,6 +219,7 @@ json step_json(const StepResult& step) {
             {"reconnects", t.reconnects},
             {"clients_with_frames", t.clients_with_frames},
             {"clients_with_errors", t.clients_with_errors}}},
+          {"host", app::host_json<json>(step.host, std::thread::hardware_concurrency())},
           {"per_client", clients}};
 }
 
@@ -280,6 +282,10 @@ std::string summary_table(const StepResult& step) {
   row("total", t.frames, t.fps, t.bytes_per_s, t.latency, t.errors, t.reconnects, "");
   for (const ClientStats& c : step.per_client)
     if (!c.last_error.empty()) o << "client " << c.id << ": " << c.last_error << "\n";
+  if (const auto& h = step.host)
+    o << "host CPU: canopy-load " << fixed(100 * h->own, 0)
+      << " %, other processes (a local server) " << fixed(100 * h->other, 0) << " %, idle "
+      << fixed(100 * h->idle, 0) << " %, steal " << fixed(100 * h->steal, 0) << " %\n";
   return o.str();
 }
 

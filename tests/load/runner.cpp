@@ -521,8 +521,10 @@ StepResult run_step(const Options& options, int clients,
     e.tick.owner = &e;
     schedule(e, e.tick.sul, tick_cb, 0.0);
     e.t0_ms = now_ms();
+    const app::HostSample host_before = app::sample_host();
     for (auto& s : e.sessions) connect(*s);
     run_loop(e, progress);
+    result.host = app::host_load(host_before, app::sample_host());
     lws_context_destroy(e.context);
   }
   result.duration_s = e.measured_s > 0.0 ? e.measured_s : options.duration_s;

@@ -14,9 +14,11 @@
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "app/host_load.hpp"
 #include "load/options.hpp"
 #include "load/stats.hpp"
 #include "scene/paths.hpp"
@@ -54,6 +56,9 @@ struct StepResult {
   int clients = 0;
   double duration_s = 0.0;  // measured wall time of the step
   std::vector<ClientStats> per_client;
+  // The machine canopy-load ran on, over the step ("other": a server on the same machine, and
+  // anything else); empty where /proc/stat is missing.
+  std::optional<app::HostLoad> host;
 };
 
 struct Totals {

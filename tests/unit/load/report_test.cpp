@@ -114,6 +114,21 @@ TEST(Tables, OneRowPerClientPlusTotal) {
   EXPECT_NE(c.find("50.0"), std::string::npos);  // 2 clients x 25 fps
 }
 
+TEST(Tables, TheHostsLoadWhenMeasured) {
+  cl::StepResult s = step(1, 30);
+  EXPECT_EQ(cl::summary_table(s).find("host CPU"), std::string::npos);
+  EXPECT_TRUE(cl::step_json(s)["host"].is_null());
+  s.host = canopy::app::HostLoad{0.05, 0.75, 0.18, 0.02, 2.0};
+  EXPECT_NE(
+      cl::summary_table(s).find("host CPU: canopy-load 5 %, other processes (a local server) 75 %, "
+                                "idle 18 %, steal 2 %"),
+      std::string::npos)
+      << cl::summary_table(s);
+  const nlohmann::json h = cl::step_json(s)["host"];
+  EXPECT_DOUBLE_EQ(h["steal_fraction"].get<double>(), 0.02);
+  EXPECT_DOUBLE_EQ(h["other_cpu_fraction"].get<double>(), 0.75);
+}
+
 TEST(Plot, DrawsBothSeriesAndAxes) {
   const canopy::image::Image img = cl::plot_capacity({step(1, 30), step(2, 25), step(4, 15)}, 400, 300);
   EXPECT_EQ(img.width, 400);
