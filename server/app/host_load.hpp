@@ -10,7 +10,9 @@
 // USAGE
 //   const app::HostSample a = app::sample_host();
 //   ... the measurement ...
-//   if (auto load = app::host_load(a, app::sample_host())) report["host"] = ...load->own...;
+//   const auto load = app::host_load(a, app::sample_host());   // empty without /proc/stat
+//   report["host"] = app::host_json<nlohmann::json>(load, std::thread::hardware_concurrency());
+//   if (load && !app::busy_note(*load).empty()) warn(app::busy_note(*load));
 // DOES NOT
 //   Attribute other processes' time to names, or work where /proc/stat is missing (host_load
 //   is then empty). Each sample is two small reads: call it around a run, not per frame.
@@ -30,7 +32,6 @@ struct CpuTicks {
   std::uint64_t busy = 0;   // user + nice + system + irq + softirq
   std::uint64_t idle = 0;   // idle + iowait
   std::uint64_t steal = 0;  // given to other guests by the hypervisor
-  std::uint64_t total() const { return busy + idle + steal; }
 };
 
 // Parses the text of /proc/stat; empty when the "cpu " line is missing or malformed.
@@ -58,7 +59,6 @@ struct HostLoad {
 // frame rates are lower than on a quiet machine". Busy: other > kBusyOther or steal >
 // kBusySteal.
 inline constexpr double kBusyOther = 0.10, kBusySteal = 0.03;
-struct HostLoad;
 std::string busy_note(const HostLoad& load);
 
 // Empty without /proc/stat or with no ticks between the samples.
