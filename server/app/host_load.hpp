@@ -78,7 +78,8 @@ Json host_json(const std::optional<HostLoad>& l, unsigned cpus) {
               {"own_cpu_fraction", l->own},
               {"other_cpu_fraction", l->other},
               {"idle_fraction", l->idle},
-              {"steal_fraction", l->steal}};
+              {"steal_fraction", l->steal},
+              {"seconds", l->seconds}};
 }
 
 }  // namespace canopy::app

@@ -28,7 +28,7 @@ void Pacer::on_camera(std::int64_t now_us) {
 }
 
 std::int64_t Pacer::latch_wait_until(std::int64_t now_us) const {
-  if (config_.latch_wait_us <= 0 || !camera_seen_ || interval_us_ <= 0) return now_us;
+  if (config_.latch_wait_us <= 0 || interval_us_ <= 0) return now_us;  // interval: cameras seen
   // A frame that started behind its schedule (frames running over their period, at their
   // floors on a slow host) is not delayed further: there the wait would only cost frames.
   if (start_lateness_us_ > period_us() / kLateFraction) return now_us;

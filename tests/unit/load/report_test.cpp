@@ -127,6 +127,7 @@ TEST(Tables, TheHostsLoadWhenMeasured) {
   const nlohmann::json h = cl::step_json(s)["host"];
   EXPECT_DOUBLE_EQ(h["steal_fraction"].get<double>(), 0.02);
   EXPECT_DOUBLE_EQ(h["other_cpu_fraction"].get<double>(), 0.75);
+  EXPECT_DOUBLE_EQ(h["seconds"].get<double>(), 2.0);  // the window the shares cover
 }
 
 TEST(Plot, DrawsBothSeriesAndAxes) {
