@@ -25,6 +25,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BENCH = os.environ.get("CANOPY_BENCH") or os.path.join(ROOT, "build", "bin", "canopy-bench")
 SCENES = os.path.join(ROOT, "server", "scenes")
 HOSTS = []  # every report's "host" (the machine's CPU shares during that run)
+SHIFTS = []  # every report's "reference.shifted_true" (true geometry against itself, shifted)
 
 
 def run(args, scene, mode, target, duration, extra=()):
@@ -44,6 +45,8 @@ def run(args, scene, mode, target, duration, extra=()):
         j = json.load(f)
     if j.get("host"):
         HOSTS.append(j["host"])
+    if (j.get("reference") or {}).get("shifted_true"):
+        SHIFTS.append(j["reference"]["shifted_true"])
     return j
 
 
@@ -54,6 +57,22 @@ def host_summary():
     span = lambda k: "%.0f-%.0f %%" % (100 * min(h[k] for h in HOSTS), 100 * max(h[k] for h in HOSTS))
     return ("host load over the %d runs: steal (CPU the hypervisor gave other guests) %s, other "
             "processes %s of the CPU" % (len(HOSTS), span("steal_fraction"), span("other_cpu_fraction")))
+
+
+def shift_summary():
+    """The PSNR two correct renderings a sub-pixel apart score: what the PSNR columns can reach."""
+    if not SHIFTS:
+        return ""
+    span = lambda k: "%.1f-%.1f dB" % (min(s[k] for s in SHIFTS), max(s[k] for s in SHIFTS))
+    px = sorted({s["pixels"] for s in SHIFTS})
+    return ("\nPSNR ceiling: true geometry against itself turned %s px right and down scores %s "
+            "(4x4: %s) over the %d impostored runs" % (
+                "/".join("%g" % p for p in px), span("psnr_db_mean"), span("psnr_box4_db_mean"),
+                len(SHIFTS)))
+
+
+def footer():
+    return host_summary() + shift_summary()
 
 
 def fmt(v, spec="%.1f"):
@@ -116,7 +135,7 @@ def standard(args):
             (os.path.join(SCENES, "thesis-4k-1280.json"), 20)]
     lines, renderer = pairs(args, runs)
     print("\n" + "\n".join(lines) + "\n\nrenderer: %s; machine: %s\n%s" % (renderer, machine(),
-                                                                       host_summary()))
+                                                                       footer()))
 
 
 def thesis(args):
@@ -131,8 +150,8 @@ def thesis(args):
     out = os.path.join(args.out, "thesis-tables.md")
     with open(out, "w") as f:
         f.write("Renderer: %s\n\nMachine: %s\n\n%s\n\n%s\n" % (renderer, machine(), "\n".join(lines),
-                                                         host_summary()))
-    print("\n".join(lines) + "\n\n" + host_summary() + "\nwritten: " + os.path.relpath(out, ROOT))
+                                                         footer()))
+    print("\n".join(lines) + "\n\n" + footer() + "\nwritten: " + os.path.relpath(out, ROOT))
 
 
 def trade(args):
@@ -158,7 +177,7 @@ def trade(args):
     with open(base + ".md", "w") as f:
         f.write("Scene: %s, %dx%d, renderer %s\n\n%s\n\n%s\n" % (
             os.path.relpath(scene, ROOT), args.width, args.height, t["renderer"], "\n".join(table),
-            host_summary()))
+            footer()))
     gp = """set terminal pngcairo size 900,540 font ',11'
 set output '%s.png'
 set title 'Speed/accuracy trade: %s (true geometry: %.2f FPS)'
@@ -175,7 +194,7 @@ plot '%s.dat' using 2:3 with linespoints lw 2 pt 7 title 'failure rate', \\
 """ % (base, os.path.basename(scene), t["fps"]["mean"], base)
     subprocess.run(["gnuplot"], input=gp.encode(), check=True)
     print("\n".join(table) + "\n\n%s\nwritten: %s.md, %s.png" % (
-        host_summary(), os.path.relpath(base, ROOT), os.path.relpath(base, ROOT)))
+        footer(), os.path.relpath(base, ROOT), os.path.relpath(base, ROOT)))
 
 
 def planners(args):
@@ -209,7 +228,7 @@ def planners(args):
         target = round(achieved[p], 1)
         if target > 0:
             one("gremm", target, "gremm at %s's rate" % p)
-    print("\n".join(table) + "\n\n" + host_summary())
+    print("\n".join(table) + "\n\n" + footer())
 
 
 def main():

@@ -41,6 +41,10 @@ Drives a camera path over the scene offscreen (headless EGL) and writes a JSON r
   --seed N                path seed (default: the scene's seed)
   --planner NAME          gremm (default), threshold (Schaufler 1995), roundrobin
   --reference-every N     every Nth frame also drawn as true geometry and compared (PSNR)
+  --reference-shift PX    each reference also drawn true with the camera turned PX pixels
+                          right and down, and compared with it: the PSNR of two correct
+                          renderings a sub-pixel apart, the metric's ceiling for this
+                          content (default 0.25; 0 = off)
   --frames DIR            save frames (and reference/diff images) as PNG into DIR
   --frame-log FILE.csv    one CSV row per frame: time, plan/bake/draw parts, bakes, trees,
                           and the plan's budget, carry and estimates (for finding slow
@@ -55,16 +59,17 @@ Exit codes: 0 ok, 1 runtime failure, 2 bad usage, 3 file error.)";
 struct Options {
   std::string scene, report, path = "flythrough", frames_dir, frame_log, planner = "gremm";
   engine::Mode mode = engine::Mode::Impostor;
-  double target_fps = 20, duration = 60, fixed_dt = 0;
+  double target_fps = 20, duration = 60, fixed_dt = 0, reference_shift = 0.25;
   long long width = 800, height = 600, reference_every = 0, seed = -1;
   gl::Platform platform = gl::Platform::Auto;
   bool quiet = false;
 };
 
 int parse(int argc, char** argv, Options& o) {
-  app::Args a({"scene", "mode", "report", "target-fps", "duration", "fixed-dt", "width", "height",
-               "path", "seed", "planner", "reference-every", "frames", "frame-log", "gl"},
-              {"help", "quiet"});
+  app::Args a(
+      {"scene", "mode", "report", "target-fps", "duration", "fixed-dt", "width", "height", "path",
+       "seed", "planner", "reference-every", "reference-shift", "frames", "frame-log", "gl"},
+      {"help", "quiet"});
   if (!a.parse(argc, argv)) return std::fprintf(stderr, "canopy-bench: %s\n", a.error().c_str()), 2;
   if (a.has("help")) return std::puts(kUsage), -1;
   o.scene = a.str("scene", "");
@@ -84,10 +89,12 @@ int parse(int argc, char** argv, Options& o) {
   if (!gl::parse_platform(a.str("gl", "auto"), o.platform))
     return std::fprintf(stderr, "canopy-bench: --gl must be auto, device or surfaceless\n"), 2;
   o.quiet = a.has("quiet");
-  if (!a.number("target-fps", 0.5, 1000, o.target_fps) || !a.number("duration", 0.01, 86400, o.duration) ||
+  if (!a.number("target-fps", 0.5, 1000, o.target_fps) ||
+      !a.number("duration", 0.01, 86400, o.duration) ||
       !a.number("fixed-dt", 1e-4, 10, o.fixed_dt) || !a.integer("width", 16, 4096, o.width) ||
       !a.integer("height", 16, 4096, o.height) ||
       !a.integer("reference-every", 0, 1000000, o.reference_every) ||
+      !a.number("reference-shift", 0, 4, o.reference_shift) ||
       !a.integer("seed", 0, (1ll << 53), o.seed))
     return std::fprintf(stderr, "canopy-bench: %s\n", a.error().c_str()), 2;
   return 0;
@@ -178,10 +185,10 @@ int run(const Options& o) {
   const int w = int(o.width), h = int(o.height);
   gl::Framebuffer fb(w, h), ref_fb(w, h);
   gl::Readback readback;
-  image::Image frame_img, ref_img;
+  image::Image frame_img, ref_img, shifted_img;
   const bool tty = !o.quiet && isatty(STDERR_FILENO);
 
-  std::vector<double> frame_ms, psnr, psnr_box4, ref_ms;
+  std::vector<double> frame_ms, psnr, psnr_box4, ref_ms, shifted_psnr, shifted_box4;
   // After warm-up: the frames from the first quarter of the run on (at most 2 s), without the
   // start-up (shader compiles, the atlas allocated, the first impostors baked), which weighs
   // on the mean of a short run; the rate a viewer sees once the scene is up.
@@ -236,6 +243,17 @@ int run(const Options& o) {
         eng.render(ref_view, rr, ref_fb);
         gl::Readback::read_now(ref_fb, ref_img);
         ref_ms.push_back(ms_since(rt));
+        if (o.reference_shift > 0) {  // the same truth, a sub-pixel off: the metric's ceiling
+          engine::FrameRequest sr = rr;
+          const float px = float(o.reference_shift);
+          sr.camera = scene::turned_by_pixels(rr.camera, px, px, h);
+          eng.render(ref_view, sr, ref_fb);
+          gl::Readback::read_now(ref_fb, shifted_img);
+          shifted_psnr.push_back(image::compare(shifted_img, ref_img).psnr_db);
+          shifted_box4.push_back(image::compare(image::box_downsample(shifted_img, 4),
+                                                image::box_downsample(ref_img, 4))
+                                     .psnr_db);
+        }
         psnr.push_back(image::compare(frame_img, ref_img).psnr_db);
         psnr_box4.push_back(
             image::compare(image::box_downsample(frame_img, 4), image::box_downsample(ref_img, 4))
@@ -359,6 +377,13 @@ int run(const Options& o) {
                       // that machine load cannot skew (both sides see the same load).
                       {"true_frame_ms_mean", mean(ref_ms)},
                       {"speedup_vs_true", mean(ref_ms) / std::max(1e-9, mean(frame_ms))}};
+    // True geometry against itself turned a sub-pixel (--reference-shift): what two correct
+    // renderings of this content score, the ceiling to read the PSNR above against.
+    j["reference"]["shifted_true"] =
+        shifted_psnr.empty() ? nlohmann::json(nullptr)
+                             : nlohmann::json{{"pixels", o.reference_shift},
+                                              {"psnr_db_mean", mean(shifted_psnr)},
+                                              {"psnr_box4_db_mean", mean(shifted_box4)}};
   }
   // What else ran: a slow run on a shared host is explained by its load, not guessed at.
   j["host"] = app::host_json<nlohmann::json>(host, std::thread::hardware_concurrency());

@@ -44,4 +44,16 @@ float wrap_degrees(float deg) {
   return w >= 360.0f ? 0.0f : w;
 }
 
+Camera turned_by_pixels(const Camera& c, float dx, float dy, int height) {
+  Camera t = c;
+  if (height <= 0) return t;
+  // A pixel's angle at the centre; turning left (yaw up) moves the picture right, looking up
+  // (pitch up) moves it down. A turn in yaw sweeps the centre by the yaw times cos(pitch).
+  const double pixel = std::atan(2.0 * std::tan(glm::radians(double(c.fov)) * 0.5) / height);
+  const double p = glm::radians(double(std::clamp(c.pitch, -kMaxPitch, kMaxPitch)));
+  t.yaw = wrap_degrees(c.yaw + float(glm::degrees(double(dx) * pixel / std::cos(p))));
+  t.pitch = std::clamp(c.pitch + float(glm::degrees(double(dy) * pixel)), -kMaxPitch, kMaxPitch);
+  return t;
+}
+
 }  // namespace canopy::scene

@@ -29,5 +29,10 @@ float yaw_toward(glm::vec3 dir);
 float pitch_toward(glm::vec3 dir);
 // Wrap to [0, 360).
 float wrap_degrees(float deg);
+// The camera turned so that what it sees at the image's centre moves `dx` pixels right and `dy`
+// pixels down in a frame `height` pixels tall: a sub-pixel shift of the picture without
+// parallax (canopy-bench's shifted reference), for shifts of a pixel or so: at a steep pitch a
+// yaw also rolls the picture a little. Pitch stays within kMaxPitch.
+Camera turned_by_pixels(const Camera& c, float dx, float dy, int height);
 
 }  // namespace canopy::scene

@@ -35,11 +35,13 @@ Exec run(const std::string& args) {
 }
 
 TEST(BenchCli, UsageErrorsExitTwoWithOneLine) {
-  for (const char* args : {"", "--scene s.json", "--scene s.json --report r.json --mode fast",
-                           "--scene s.json --report r.json --width 12x",
-                           "--scene s.json --report r.json --planner best",
-                           "--scene s.json --report r.json --bogus 1",
-                           "--scene s.json --report r.json --duration"}) {
+  for (const char* args :
+       {"", "--scene s.json", "--scene s.json --report r.json --mode fast",
+        "--scene s.json --report r.json --width 12x",
+        "--scene s.json --report r.json --planner best", "--scene s.json --report r.json --bogus 1",
+        "--scene s.json --report r.json --duration",
+        "--scene s.json --report r.json --reference-shift -1",
+        "--scene s.json --report r.json --reference-shift 5"}) {
     const Exec r = run(args);
     EXPECT_EQ(r.code, 2) << args << ": " << r.output;
     EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << args << ": " << r.output;
@@ -55,6 +57,7 @@ TEST(BenchCli, UsageErrorsExitTwoWithOneLine) {
   const Exec help = run("--help");
   EXPECT_EQ(help.code, 0);
   EXPECT_NE(help.output.find("--reference-every"), std::string::npos);
+  EXPECT_NE(help.output.find("--reference-shift"), std::string::npos);
 }
 
 TEST(BenchCli, ShortImpostorRunWritesTheWholeReport) {
@@ -150,6 +153,15 @@ TEST(BenchCli, ShortImpostorRunWritesTheWholeReport) {
             j["reference"]["psnr_db_mean"].get<double>() - 0.01);
   EXPECT_GE(j["reference"]["psnr_box4_db_min"].get<double>(),
             j["reference"]["psnr_db_min"].get<double>() - 0.01);
+  // The default --reference-shift: true geometry against itself a quarter pixel off differs
+  // (under 99 dB, the cap for equal images), yet far less than a blank frame would.
+  const auto& shifted = j["reference"]["shifted_true"];
+  ASSERT_TRUE(shifted.is_object()) << j["reference"].dump();
+  EXPECT_DOUBLE_EQ(shifted["pixels"].get<double>(), 0.25);
+  EXPECT_GT(shifted["psnr_db_mean"].get<double>(), 10.0);
+  EXPECT_LT(shifted["psnr_db_mean"].get<double>(), 99.0);
+  EXPECT_GE(shifted["psnr_box4_db_mean"].get<double>(),
+            shifted["psnr_db_mean"].get<double>() - 0.01);
   fs::remove_all(dir);
 }
 

@@ -125,6 +125,33 @@ INSTANTIATE_TEST_SUITE_P(Scenes, FlythroughProps,
                                   std::to_string(i.param.seed);
                          });
 
+TEST(Camera, TurnedByPixelsShiftsThePictureBySubPixels) {
+  // What the camera saw at the centre lands (dx, dy) pixels right and down, at any pitch and
+  // fov (the yaw sweeps the centre by cos(pitch)); checked by projecting it. Shifts of a pixel
+  // or less, what it is for: a yaw at a steep pitch also rolls the picture (second order).
+  const int w = 800, h = 600;
+  for (float pitch : {-12.0f, 0.0f, 30.0f, 70.0f})
+    for (float fov : {20.0f, 60.0f, 100.0f})
+      for (glm::vec2 d :
+           {glm::vec2(0.25f, 0.25f), glm::vec2(-0.5f, 1.0f), glm::vec2(1.0f, -1.0f)}) {
+        cs::Camera c;
+        c.pos = {5, 3, -2};
+        c.yaw = 37.0f;
+        c.pitch = pitch;
+        c.fov = fov;
+        const glm::vec3 seen = c.pos + 100.0f * c.forward();
+        const cs::Camera t = cs::turned_by_pixels(c, d.x, d.y, h);
+        const glm::vec4 clip =
+            t.projection(float(w) / h, 0.1f, 1000.0f) * t.view() * glm::vec4(seen, 1.0f);
+        EXPECT_NEAR(0.5f * clip.x / clip.w * w, d.x, 0.01f) << pitch << " " << fov;
+        EXPECT_NEAR(-0.5f * clip.y / clip.w * h, d.y, 0.01f) << pitch << " " << fov;
+      }
+  cs::Camera c;
+  c.pitch = cs::kMaxPitch;
+  EXPECT_LE(cs::turned_by_pixels(c, 0, -5, 600).pitch, cs::kMaxPitch);  // clamped, not past
+  EXPECT_EQ(cs::turned_by_pixels(c, 1, 1, 0).yaw, c.yaw);               // no frame: unchanged
+}
+
 TEST(Flythrough, DeterministicPerSeedAndFlatGroundWithoutTerrain) {
   const cs::Area area{{-80, -80}, {80, 80}};
   const cs::Flythrough a(area, nullptr, 9), b(area, nullptr, 9), c(area, nullptr, 10);
