@@ -60,12 +60,13 @@ def host_summary():
 
 
 def shift_summary():
-    """The PSNR two correct renderings a sub-pixel apart score: what the PSNR columns can reach."""
+    """The PSNR two correct renderings a sub-pixel apart score: a yardstick for the PSNR columns
+    where impostors make most of the picture (they never put samples where the true ones fall)."""
     if not SHIFTS:
         return ""
     span = lambda k: "%.1f-%.1f dB" % (min(s[k] for s in SHIFTS), max(s[k] for s in SHIFTS))
     px = sorted({s["pixels"] for s in SHIFTS})
-    return ("\nPSNR ceiling: true geometry against itself turned %s px right and down scores %s "
+    return ("\nPSNR yardstick: true geometry against itself turned %s px right and down scores %s "
             "(4x4: %s) over the %d impostored runs" % (
                 "/".join("%g" % p for p in px), span("psnr_db_mean"), span("psnr_box4_db_mean"),
                 len(SHIFTS)))
@@ -82,13 +83,16 @@ def fmt(v, spec="%.1f"):
 def row_pair(scene, target, t, i):
     ref = i.get("reference") or {}
     ratio = i["fps"]["mean"] / t["fps"]["mean"] if t["fps"]["mean"] else float("nan")
-    return ("| %s | %d | %g | %s | %s | %s | %s | %s | %s | %s | %s | %s |" % (
+    shifted = ref.get("shifted_true") or {}
+    yardstick = ("%.1f / %.1f" % (shifted["psnr_db_mean"], shifted["psnr_box4_db_mean"])
+               if shifted else "-")
+    return ("| %s | %d | %g | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s |" % (
         os.path.basename(scene).replace(".json", ""), i["instances"], target,
         fmt(t["fps"]["mean"], "%.2f"), fmt(i["fps"]["mean"], "%.2f"),
         fmt(i["fps"].get("after_warmup"), "%.2f"), fmt(ratio, "%.1fx"),
         fmt(100 * i["failure_rate"], "%.2f %%"), fmt(ref.get("psnr_db_mean")),
         fmt(ref.get("psnr_box4_db_mean")), fmt(i["mean_scene_quality"], "%.2f"),
-        fmt(pct(i.get("floor_bound_fraction")), "%.0f %%")))
+        fmt(pct(i.get("floor_bound_fraction")), "%.0f %%"), yardstick))
 
 
 def pct(v):
@@ -99,9 +103,12 @@ def pct(v):
 # "PSNR 4x4": both frames averaged over 4x4 blocks first (no pixel-level foliage aliasing).
 # "floor-bound": frames whose planned draws exceed the frame budget itself (the target is
 # then out of the planner's reach; canopy-bench's floor_bound_fraction).
+# "truth 1/4 px off": true geometry against itself turned a quarter pixel, plain / 4x4: what
+# two correct renderings of the scene score (canopy-bench's reference.shifted_true).
 HEADER = ("| scene | instances | target FPS | true FPS | impostored FPS | after 2 s | ratio |"
-          " failure rate | PSNR mean (dB) | PSNR 4x4 (dB) | scene quality | floor-bound |\n"
-          "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+          " failure rate | PSNR mean (dB) | PSNR 4x4 (dB) | scene quality | floor-bound |"
+          " truth 1/4 px off (dB) |\n"
+          "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
 
 
 def machine():

@@ -43,8 +43,9 @@ Drives a camera path over the scene offscreen (headless EGL) and writes a JSON r
   --reference-every N     every Nth frame also drawn as true geometry and compared (PSNR)
   --reference-shift PX    each reference also drawn true with the camera turned PX pixels
                           right and down, and compared with it: the PSNR of two correct
-                          renderings a sub-pixel apart, the metric's ceiling for this
-                          content (default 0.25; 0 = off)
+                          renderings a sub-pixel apart, a yardstick for impostors, which
+                          never put their samples where the true ones fall (default
+                          0.25; 0 = off)
   --frames DIR            save frames (and reference/diff images) as PNG into DIR
   --frame-log FILE.csv    one CSV row per frame: time, plan/bake/draw parts, bakes, trees,
                           and the plan's budget, carry and estimates (for finding slow
@@ -243,7 +244,7 @@ int run(const Options& o) {
         eng.render(ref_view, rr, ref_fb);
         gl::Readback::read_now(ref_fb, ref_img);
         ref_ms.push_back(ms_since(rt));
-        if (o.reference_shift > 0) {  // the same truth, a sub-pixel off: the metric's ceiling
+        if (o.reference_shift > 0) {  // the same truth, a sub-pixel off: a yardstick
           engine::FrameRequest sr = rr;
           const float px = float(o.reference_shift);
           sr.camera = scene::turned_by_pixels(rr.camera, px, px, h);
@@ -378,7 +379,8 @@ int run(const Options& o) {
                       {"true_frame_ms_mean", mean(ref_ms)},
                       {"speedup_vs_true", mean(ref_ms) / std::max(1e-9, mean(frame_ms))}};
     // True geometry against itself turned a sub-pixel (--reference-shift): what two correct
-    // renderings of this content score, the ceiling to read the PSNR above against.
+    // renderings of this content score, a yardstick for the PSNR above where impostors make
+    // most of the picture (a frame of mostly true trees and terrain, exact, can score higher).
     j["reference"]["shifted_true"] =
         shifted_psnr.empty() ? nlohmann::json(nullptr)
                              : nlohmann::json{{"pixels", o.reference_shift},
