@@ -70,6 +70,7 @@ const std::vector<Field>& fields() {
       {"max_bakes_per_frame", &Config::max_bakes_per_frame, 64.0, false, 1.0, 1 << 20},
       {"spare_true_fraction", &Config::spare_true_fraction, 1.0, true, 0.0, 1.0},
       {"spare_true_keep", &Config::spare_true_keep, 1.5, false, 1.0, 100.0},
+      {"all_true_fraction", &Config::all_true_fraction, 0.9, true, 0.0, 1.0},
       {"roundrobin_per_frame", &Config::roundrobin_per_frame, 2.0, false, 1.0, 1 << 20},
       {"threshold_error", &Config::threshold_error, 0.25, false, 1e-6, 1.0},
       {"overhead_ema_k", &Config::overhead_ema_k, 0.2, false, 1e-6, 1.0},

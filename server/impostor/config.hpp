@@ -112,6 +112,11 @@ struct Config {
   // ... and an object drawn true last frame (not critical now) has its gain per millisecond
   // multiplied by this, so the set drawn true does not churn from frame to frame (default 1.5)
   float spare_true_keep = 0;
+  // The whole view true when it fits: when drawing every non-critical object in view true at
+  // LOD 0 costs at most this fraction of the free time (all of it while the last frame was
+  // drawn so, against flapping), that frame bakes nothing and draws them all true. A budget
+  // that affords true geometry then gets its exact picture, not impostors [off] (default 0.9)
+  float all_true_fraction = 0;
   int roundrobin_per_frame = 0;  // roundrobin baseline: refreshes per frame          (default 2)
   float threshold_error = 0;     // threshold baseline: re-render when 1-q > this     (default 0.25)
   float overhead_ema_k = 0;      // EMA rate of the planner's own measured overhead   (default 0.2)

@@ -569,6 +569,30 @@ void Planner::select_spare_true() {
   }
 }
 
+// The whole view true when it fits (Config::all_true_fraction): what drawing every non-critical
+// object in view true at LOD 0 adds to the analysed draws (an impostor's quad, or the
+// fallback's coarsest LOD, replaced) against the free time. Bakes would only buy impostors that
+// this frame does not need; objects outside the view keep theirs.
+bool Planner::select_all_true(float free_ms) {
+  const float fraction = last_all_true_ ? 1.0f : cfg_.all_true_fraction;
+  last_all_true_ = false;
+  if (!(cfg_.all_true_fraction > 0.0f) || !(free_ms > 0.0f)) return false;
+  float extra = 0.0f;
+  std::size_t shown = 0;
+  for (const Work& w : work_) {
+    if (w.critical || !w.in_view) continue;
+    const float now =
+        w.fit.id != kNoEntry ? cost_.quad_ms() : cost_.true_ms(w.o->model, w.lods - 1);
+    extra += cost_.true_ms(w.o->model, 0) - now;
+    ++shown;
+  }
+  if (shown == 0 || !(extra <= fraction * free_ms)) return false;
+  for (Work& w : work_)
+    if (!w.critical && w.in_view) w.true_lod = 0;
+  last_all_true_ = plan_.all_true = true;
+  return true;
+}
+
 void Planner::select_threshold() {
   std::vector<std::uint32_t> over;
   for (std::uint32_t wi = 0; wi < work_.size(); ++wi) {
@@ -841,7 +865,7 @@ const FramePlan& Planner::plan(const FrameInput& in, Device& dev) {
   const auto t_tail = Clock::now();
   switch (cfg_.planner) {
     case PlannerKind::gremm:
-      select_gremm(plan_.free_ms);
+      if (!select_all_true(plan_.free_ms)) select_gremm(plan_.free_ms);
       break;
     case PlannerKind::threshold:
       select_threshold();
@@ -851,7 +875,7 @@ const FramePlan& Planner::plan(const FrameInput& in, Device& dev) {
       break;
   }
   execute_bakes(dev);
-  if (cfg_.planner == PlannerKind::gremm) select_spare_true();
+  if (cfg_.planner == PlannerKind::gremm && !plan_.all_true) select_spare_true();
   assign();
   finish_accounting(charged);
   // The tail's own time: without the device calls, whose cost the bakes' learned phi carries.

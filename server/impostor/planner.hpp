@@ -32,7 +32,10 @@
 //   are drawn true at their coarsest LOD (`fallback`). GREMM then spends what the bakes left of the
 //   free time (spare_true_fraction of it) on drawing the non-critical objects in view that gain
 //   most quality per millisecond true (at their best LOD) instead of as impostors (`spare_true`;
-//   those drawn so last frame get a spare_true_keep bonus against churn).
+//   those drawn so last frame get a spare_true_keep bonus against churn). Before any of that,
+//   when drawing every non-critical object in view true at LOD 0 costs at most
+//   all_true_fraction of the free time (all of it while the last frame was so), the frame bakes
+//   nothing and draws them all true (`all_true`): a budget that affords the exact picture gets it.
 //   Config::planner selects the baselines instead: `threshold` (Schaufler 1995: bake for every
 //   object whose error 1-q exceeds threshold_error, no budget) and `roundrobin` (a fixed
 //   roundrobin_per_frame refreshes per frame, objects in id order, in turn). Every planner caps
@@ -129,6 +132,7 @@ struct FramePlan {
   std::uint32_t critical = 0, impostors = 0, true_draws = 0, fallbacks = 0, forced_bakes = 0;
   std::uint32_t failed_bakes = 0;  // chosen but the cache had no room
   std::uint32_t spare_true = 0;    // non-critical objects drawn true with spare time
+  bool all_true = false;           // the whole view fitted true: no bakes, every tree true at LOD 0
 };
 
 class Planner {
@@ -176,6 +180,7 @@ class Planner {
   void select_threshold();
   void select_roundrobin();
   void select_spare_true();
+  bool select_all_true(float free_ms);
   bool true_option(std::uint32_t wi, float q_cur, float cur_ms, int below_lod, float keep,
                    Option& out) const;
   void push_options(std::uint32_t wi, float q_old, std::vector<Option>& options) const;
@@ -212,6 +217,7 @@ class Planner {
   float last_carry_out_ = 0.0f;
   float tail_ema_ms_ = 0.0f;
   float spare_ms_ = 0.0f;   // free time the greedy left unspent this frame
+  bool last_all_true_ = false;  // the previous frame was all true (select_all_true's hysteresis)
   float device_ms_ = 0.0f;  // time spent in the device's calls this frame (not overhead)
   std::uint32_t rr_cursor_ = 0;
   bool rr_started_ = false;

@@ -67,8 +67,8 @@ TEST(BenchCli, ShortImpostorRunWritesTheWholeReport) {
   {
     std::ofstream(dir / "scene.json") << R"({"seed": 5, "terrain": {"size": [40, 40], "relief": 4},
       "species": [{"name": "t", "preset": "thesis-4k", "seed": 2, "count": 12}],
-      "impostors": {"cache_mb": 8, "max_texels": 128}})";
-  }
+      "impostors": {"cache_mb": 8, "max_texels": 128, "all_true_fraction": -1}})";
+  }  // twelve small trees fit the budget true: all_true_fraction off, so the run bakes
   const fs::path report = dir / "report.json", log = dir / "frames.csv";
   const Exec r = run("--scene " + (dir / "scene.json").string() +
                      " --mode impostor --fixed-dt 0.1 "
@@ -195,6 +195,30 @@ TEST(BenchCli, FloorBoundFractionCountsFramesWhoseDrawsExceedTheBudget) {
   }
   EXPECT_EQ(fraction[0], 0.0) << "a 2 s budget leaves free time in every frame";
   EXPECT_GE(fraction[1], 0.9) << "12 trees of 4,254 triangles drawn true take more than 1 ms";
+  fs::remove_all(dir);
+}
+
+// A budget that affords the whole view true (impostors.all_true_fraction, on by default) gets
+// the exact picture: no bakes, and every reference frame equal to the impostored one.
+TEST(BenchCli, ALooseBudgetDrawsTheWholeViewTrueAndExact) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("canopy-bench-all-" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  std::ofstream(dir / "scene.json") << R"({"seed": 5, "terrain": {"size": [40, 40], "relief": 4},
+      "species": [{"name": "t", "preset": "thesis-4k", "seed": 2, "count": 12}]})";
+  const fs::path report = dir / "r.json";
+  const Exec r = run("--scene " + (dir / "scene.json").string() +
+                     " --mode impostor --target-fps 2 --fixed-dt 0.1 --duration 2 --width 96"
+                     " --height 64 --reference-every 5 --quiet --report " +
+                     report.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  std::ifstream f(report);
+  const nlohmann::json j = nlohmann::json::parse(f);
+  EXPECT_EQ(j["impostor_renders"], 0);
+  EXPECT_EQ(j["impostors_displayed"], 0);
+  EXPECT_DOUBLE_EQ(j["mean_scene_quality"].get<double>(), 1.0);
+  EXPECT_EQ(j["reference"]["frames_compared"], 4);
+  EXPECT_DOUBLE_EQ(j["reference"]["psnr_db_min"].get<double>(), 99.0) << "pixel for pixel";
   fs::remove_all(dir);
 }
 

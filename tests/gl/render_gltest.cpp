@@ -615,6 +615,7 @@ TEST_F(RenderGL, EngineTextureMemoryStaysWithinCacheBudget) {
   std::string err;
   impostor::Config cfg;
   cfg.cache_mb = 1.5f;
+  cfg.all_true_fraction = -1.0f;  // the test forest fits a 20 FPS budget true: bake regardless
   ASSERT_TRUE(eng.init(cfg, err)) << err;
   const size_t budget = size_t(eng.cache().budget_bytes());
   ASSERT_GT(budget, 0u);
@@ -830,6 +831,7 @@ TEST_F(RenderGL, FarClustersBecomeOneImpostorEach) {
   std::string err;
   impostor::Config cfg;
   cfg.cluster_factor = 3.0f;
+  cfg.all_true_fraction = -1.0f;  // the five objects would fit the budget true
   ASSERT_TRUE(eng.init(cfg, err)) << err;
   const size_t clusters = forest_->layout().clusters.clusters.size();
   ASSERT_GE(clusters, 2u);

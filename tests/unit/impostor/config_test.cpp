@@ -25,6 +25,7 @@ TEST(ImpostorConfig, ZeroMeansDefault) {
   EXPECT_FLOAT_EQ(r.cluster_factor, 0.0f) << "cluster impostors are off unless a scene asks";
   EXPECT_FLOAT_EQ(r.spare_true_fraction, 1.0f);
   EXPECT_FLOAT_EQ(r.spare_true_keep, 1.5f);
+  EXPECT_FLOAT_EQ(r.all_true_fraction, 0.9f);
   EXPECT_EQ(r.planner_threads, 2);
   EXPECT_FLOAT_EQ(r.carry_max_fraction, 0.5f);
   EXPECT_FLOAT_EQ(r.debt_max_fraction, 2.0f);
@@ -77,6 +78,9 @@ TEST(ImpostorConfig, NegativeSwitchesOffOnlyWhereAllowed) {
   spare.spare_true_keep = -1.0f;      // not [off]
   EXPECT_FLOAT_EQ(spare.resolved().spare_true_fraction, 0.0f);
   EXPECT_FLOAT_EQ(spare.resolved().spare_true_keep, 1.5f);
+  Config all;
+  all.all_true_fraction = -1.0f;  // [off]: the view is never drawn all true for fitting
+  EXPECT_FLOAT_EQ(all.resolved().all_true_fraction, 0.0f);
   Config debt;
   debt.debt_max_fraction = -1.0f;  // [off]: debt bounded like the savings
   EXPECT_FLOAT_EQ(debt.resolved().debt_max_fraction, 0.0f);

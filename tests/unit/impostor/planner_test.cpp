@@ -24,6 +24,9 @@ Config quiet_config() {
   c.ws = -1.0f;
   c.ignore_overhead = true;
   c.transition_ms = -1.0f;
+  // Most tests pin the bakes with budgets that would fit the whole view true (trees cost 1 ms
+  // each unless told otherwise); WholeViewDrawnTrueWhenItFits tests that rule.
+  c.all_true_fraction = -1.0f;
   return c;
 }
 
@@ -825,6 +828,63 @@ TEST(ImpostorPlanner, SpareTimeDrawsTheTreesThatGainMostTrue) {
     }
   }
   EXPECT_LE(all.plan.planned_ms, all.plan.budget_ms + 1e-4f);
+}
+
+TEST(ImpostorPlanner, WholeViewDrawnTrueWhenItFits) {
+  // Ten trees of one model, three LODs (true: 2, 1 and 0.5 ms), none cached: the analysis
+  // counts them at their fallback, LOD 2 (5 ms), and all ten at LOD 0 add 15 ms. The whole
+  // view is drawn true when that is at most 0.9 of the free time (the default), and stays so
+  // while it is at most all of it; otherwise the frame bakes as usual.
+  Config c = quiet_config();
+  c.all_true_fraction = 0.0f;    // the default, 0.9
+  c.carry_max_fraction = -1.0f;  // no carry: each frame's free time is its budget less 5 ms
+  c.debt_max_fraction = -1.0f;
+  std::vector<VisibleObject> objs;
+  for (std::uint32_t i = 0; i < 10; ++i)
+    objs.push_back(tree(i, {-20.0f + 4.0f * static_cast<float>(i), 0.0f, -50.0f}, 0, 3));
+  const auto make = [&] {
+    auto p = std::make_unique<Planner>(c);
+    p->cost().observe_true(0, 0, 2.0f);
+    p->cost().observe_true(0, 1, 1.0f);
+    p->cost().observe_true(0, 2, 0.5f);
+    return p;
+  };
+  const float fits = 5.0f + 15.0f / 0.9f + 1.0f, edge = 5.0f + 15.0f / 0.95f,
+              short_of = 5.0f + 14.5f;
+  RecordingDevice dev;
+  const auto all_true_at_lod0 = [](const FramePlan& p) {
+    for (const DrawItem& d : p.draws)
+      if (d.current.kind != Kind::true_geometry || d.current.lod != 0) return false;
+    return true;
+  };
+
+  auto planner = make();
+  const FramePlan& p1 = planner->plan(input(camera_at({0, 0, 0}), objs, fits), dev);
+  EXPECT_TRUE(p1.all_true);
+  EXPECT_TRUE(p1.bakes.empty()) << "no impostor is needed this frame";
+  EXPECT_EQ(p1.critical, 0u);
+  EXPECT_EQ(p1.spare_true, 10u);
+  EXPECT_TRUE(all_true_at_lod0(p1));
+  EXPECT_FLOAT_EQ(p1.scene_quality, 1.0f);
+  EXPECT_LE(p1.planned_ms, p1.budget_ms + 1e-4f);
+  const FramePlan& p2 = planner->plan(input(camera_at({0, 0, 0}), objs, edge, 16.0), dev);
+  EXPECT_TRUE(p2.all_true) << "within all of the free time, after an all-true frame";
+  EXPECT_TRUE(all_true_at_lod0(p2));
+  const FramePlan& p3 = planner->plan(input(camera_at({0, 0, 0}), objs, short_of, 32.0), dev);
+  EXPECT_FALSE(p3.all_true) << "15 ms no longer fits 14.5";
+  EXPECT_FALSE(p3.bakes.empty());
+
+  // Fresh at the edge: 15 ms is more than 0.9 of 15.8, so the frame bakes.
+  const auto fresh_planner = make();
+  const FramePlan& fresh = fresh_planner->plan(input(camera_at({0, 0, 0}), objs, edge), dev);
+  EXPECT_FALSE(fresh.all_true);
+  EXPECT_FALSE(fresh.bakes.empty());
+  // [off]: never, however loose the budget.
+  c.all_true_fraction = -1.0f;
+  const auto off_planner = make();
+  const FramePlan& off = off_planner->plan(input(camera_at({0, 0, 0}), objs, 1000.0f), dev);
+  EXPECT_FALSE(off.all_true);
+  EXPECT_FALSE(off.bakes.empty());
 }
 
 TEST(ImpostorPlanner, ATreeDrawnTrueWithSpareTimeKeepsItsPlaceAgainstAMarginallyBetterOne) {
