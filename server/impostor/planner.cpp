@@ -453,7 +453,7 @@ void Planner::note_candidate(std::uint32_t wi) {
     entry_candidate_[idx] = wi;
 }
 
-void Planner::select_gremm(float free_ms) {
+void Planner::select_gremm(float free_ms, bool all_true) {
   for (std::uint32_t idx : used_entries_) {
     const std::uint32_t wi = entry_candidate_[idx];
     push_options(wi, work_[wi].fit.quality, options_);
@@ -470,12 +470,16 @@ void Planner::select_gremm(float free_ms) {
   std::make_heap(options_.begin(), options_.end(), by_ratio);
   // The floor is only worth what it can save: drawing the objects that have no impostor. Once
   // every object has one, frames whose draws fill the budget get the forced bakes alone.
-  float remaining = cfg_.min_bake_fraction > 0.0f
+  // A frame drawn all true (select_all_true) bakes with what that leaves, for the frames after
+  // it, and no floor or forced bake: nothing it draws needs one.
+  float remaining = all_true ? free_ms - all_true_extra_ms_
+                    : cfg_.min_bake_fraction > 0.0f
                         ? std::max(free_ms, std::min(cfg_.min_bake_fraction * plan_.budget_ms,
                                                      plan_.unbaked_draw_ms))
                         : free_ms;
   const auto max_bakes = static_cast<std::size_t>(cfg_.max_bakes_per_frame);
-  const auto min_bakes = static_cast<std::size_t>(cfg_.min_bakes_per_frame);
+  const auto min_bakes =
+      all_true ? std::size_t{0} : static_cast<std::size_t>(cfg_.min_bakes_per_frame);
   float spent = 0.0f;
   while (!options_.empty() && chosen_.size() < max_bakes) {
     std::pop_heap(options_.begin(), options_.end(), by_ratio);
@@ -483,14 +487,16 @@ void Planner::select_gremm(float free_ms) {
     options_.pop_back();
     Work& w = work_[opt.work];
     if (w.chosen) continue;
-    const bool forced = opt.time > remaining;
+    // All true, a bake saves no draw this frame (the object is drawn true whatever happens).
+    const float time = all_true ? cost_.bake_ms(w.o->model, opt.lod) : opt.time;
+    const bool forced = time > remaining;
     if (forced && chosen_.size() >= min_bakes) break;  // the best no longer fits: stop
     // Forced past the budget only for an object that needs it (the thesis's reason: poor
     // quality is worse than a slower frame); the next best ratio may.
     if (forced && opt.q_new - opt.q_old < cfg_.forced_min_gain) continue;
-    chosen_.push_back({opt.work, opt.lod, opt.benefit, opt.time, opt.q_new, forced});
-    remaining -= opt.time;
-    spent += opt.time;
+    chosen_.push_back({opt.work, opt.lod, opt.benefit, time, opt.q_new, forced});
+    remaining -= time;
+    spent += time;
     w.chosen = true;
   }
   spare_ms_ = std::max(0.0f, free_ms - spent);
@@ -587,6 +593,7 @@ bool Planner::select_all_true(float free_ms) {
     ++shown;
   }
   if (shown == 0 || !(extra <= fraction * free_ms)) return false;
+  all_true_extra_ms_ = extra;
   for (Work& w : work_)
     if (!w.critical && w.in_view) w.true_lod = 0;
   last_all_true_ = plan_.all_true = true;
@@ -865,7 +872,7 @@ const FramePlan& Planner::plan(const FrameInput& in, Device& dev) {
   const auto t_tail = Clock::now();
   switch (cfg_.planner) {
     case PlannerKind::gremm:
-      if (!select_all_true(plan_.free_ms)) select_gremm(plan_.free_ms);
+      select_gremm(plan_.free_ms, select_all_true(plan_.free_ms));
       break;
     case PlannerKind::threshold:
       select_threshold();

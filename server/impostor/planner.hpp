@@ -34,8 +34,9 @@
 //   most quality per millisecond true (at their best LOD) instead of as impostors (`spare_true`;
 //   those drawn so last frame get a spare_true_keep bonus against churn). Before any of that,
 //   when drawing every non-critical object in view true at LOD 0 costs at most
-//   all_true_fraction of the free time (all of it while the last frame was so), the frame bakes
-//   nothing and draws them all true (`all_true`): a budget that affords the exact picture gets it.
+//   all_true_fraction of the free time (all of it while the last frame was so), the frame draws
+//   them all true (`all_true`) and bakes, for the frames after it, only with the time that
+//   leaves (no floor, no forced bake): a budget that affords the exact picture gets it.
 //   Config::planner selects the baselines instead: `threshold` (Schaufler 1995: bake for every
 //   object whose error 1-q exceeds threshold_error, no budget) and `roundrobin` (a fixed
 //   roundrobin_per_frame refreshes per frame, objects in id order, in turn). Every planner caps
@@ -176,7 +177,7 @@ class Planner {
   void estimate_draw(Work& w, const ObjState* st) const;
   void protect_shown(const Work& w, const ObjState* st);
   bool start_helper();  // false if the thread cannot be started (then never tried again)
-  void select_gremm(float free_ms);
+  void select_gremm(float free_ms, bool all_true);
   void select_threshold();
   void select_roundrobin();
   void select_spare_true();
@@ -218,6 +219,7 @@ class Planner {
   float tail_ema_ms_ = 0.0f;
   float spare_ms_ = 0.0f;   // free time the greedy left unspent this frame
   bool last_all_true_ = false;  // the previous frame was all true (select_all_true's hysteresis)
+  float all_true_extra_ms_ = 0.0f;  // what drawing the view all true adds (select_all_true)
   float device_ms_ = 0.0f;  // time spent in the device's calls this frame (not overhead)
   std::uint32_t rr_cursor_ = 0;
   bool rr_started_ = false;

@@ -199,7 +199,8 @@ TEST(BenchCli, FloorBoundFractionCountsFramesWhoseDrawsExceedTheBudget) {
 }
 
 // A budget that affords the whole view true (impostors.all_true_fraction, on by default) gets
-// the exact picture: no bakes, and every reference frame equal to the impostored one.
+// the exact picture: no impostor drawn, every reference frame equal to the impostored one; the
+// time left bakes impostors for when the view no longer fits.
 TEST(BenchCli, ALooseBudgetDrawsTheWholeViewTrueAndExact) {
   namespace fs = std::filesystem;
   const fs::path dir = fs::temp_directory_path() / ("canopy-bench-all-" + std::to_string(getpid()));
@@ -214,8 +215,8 @@ TEST(BenchCli, ALooseBudgetDrawsTheWholeViewTrueAndExact) {
   ASSERT_EQ(r.code, 0) << r.output;
   std::ifstream f(report);
   const nlohmann::json j = nlohmann::json::parse(f);
-  EXPECT_EQ(j["impostor_renders"], 0);
   EXPECT_EQ(j["impostors_displayed"], 0);
+  EXPECT_GT(j["impostor_renders"].get<int>(), 0);
   EXPECT_DOUBLE_EQ(j["mean_scene_quality"].get<double>(), 1.0);
   EXPECT_EQ(j["reference"]["frames_compared"], 4);
   EXPECT_DOUBLE_EQ(j["reference"]["psnr_db_min"].get<double>(), 99.0) << "pixel for pixel";

@@ -834,7 +834,8 @@ TEST(ImpostorPlanner, WholeViewDrawnTrueWhenItFits) {
   // Ten trees of one model, three LODs (true: 2, 1 and 0.5 ms), none cached: the analysis
   // counts them at their fallback, LOD 2 (5 ms), and all ten at LOD 0 add 15 ms. The whole
   // view is drawn true when that is at most 0.9 of the free time (the default), and stays so
-  // while it is at most all of it; otherwise the frame bakes as usual.
+  // while it is at most all of it; otherwise the frame bakes as usual. A frame drawn all true
+  // bakes (for later frames) only with the time that leaves, never forced.
   Config c = quiet_config();
   c.all_true_fraction = 0.0f;    // the default, 0.9
   c.carry_max_fraction = -1.0f;  // no carry: each frame's free time is its budget less 5 ms
@@ -861,7 +862,8 @@ TEST(ImpostorPlanner, WholeViewDrawnTrueWhenItFits) {
   auto planner = make();
   const FramePlan& p1 = planner->plan(input(camera_at({0, 0, 0}), objs, fits), dev);
   EXPECT_TRUE(p1.all_true);
-  EXPECT_TRUE(p1.bakes.empty()) << "no impostor is needed this frame";
+  EXPECT_EQ(p1.bakes.size(), 1u) << "2.7 ms left: one bake of 2 ms (the initial estimate)";
+  EXPECT_EQ(p1.forced_bakes, 0u);
   EXPECT_EQ(p1.critical, 0u);
   EXPECT_EQ(p1.spare_true, 10u);
   EXPECT_TRUE(all_true_at_lod0(p1));
@@ -870,6 +872,8 @@ TEST(ImpostorPlanner, WholeViewDrawnTrueWhenItFits) {
   const FramePlan& p2 = planner->plan(input(camera_at({0, 0, 0}), objs, edge, 16.0), dev);
   EXPECT_TRUE(p2.all_true) << "within all of the free time, after an all-true frame";
   EXPECT_TRUE(all_true_at_lod0(p2));
+  EXPECT_TRUE(p2.bakes.empty()) << "0.8 ms left: no bake fits, and none is forced";
+  EXPECT_LE(p2.planned_ms, p2.budget_ms + 1e-4f);
   const FramePlan& p3 = planner->plan(input(camera_at({0, 0, 0}), objs, short_of, 32.0), dev);
   EXPECT_FALSE(p3.all_true) << "15 ms no longer fits 14.5";
   EXPECT_FALSE(p3.bakes.empty());
