@@ -244,21 +244,23 @@ int run(const Options& o) {
         eng.render(ref_view, rr, ref_fb);
         gl::Readback::read_now(ref_fb, ref_img);
         ref_ms.push_back(ms_since(rt));
+        // Each frame against the reference, whole and over 4x4 blocks (the reference's blocks
+        // made once).
+        const image::Image ref_box4 = image::box_downsample(ref_img, 4);
+        const auto compare_both = [&](const image::Image& img, std::vector<double>& plain,
+                                      std::vector<double>& box4) {
+          plain.push_back(image::compare(img, ref_img).psnr_db);
+          box4.push_back(image::compare(image::box_downsample(img, 4), ref_box4).psnr_db);
+        };
         if (o.reference_shift > 0) {  // the same truth, a sub-pixel off: a yardstick
           engine::FrameRequest sr = rr;
           const float px = float(o.reference_shift);
           sr.camera = scene::turned_by_pixels(rr.camera, px, px, h);
           eng.render(ref_view, sr, ref_fb);
           gl::Readback::read_now(ref_fb, shifted_img);
-          shifted_psnr.push_back(image::compare(shifted_img, ref_img).psnr_db);
-          shifted_box4.push_back(image::compare(image::box_downsample(shifted_img, 4),
-                                                image::box_downsample(ref_img, 4))
-                                     .psnr_db);
+          compare_both(shifted_img, shifted_psnr, shifted_box4);
         }
-        psnr.push_back(image::compare(frame_img, ref_img).psnr_db);
-        psnr_box4.push_back(
-            image::compare(image::box_downsample(frame_img, 4), image::box_downsample(ref_img, 4))
-                .psnr_db);
+        compare_both(frame_img, psnr, psnr_box4);
         if (!o.frames_dir.empty()) {
           save_png(ref_img, o.frames_dir, "reference", frames);
           save_png(image::diff_image(frame_img, ref_img), o.frames_dir, "diff", frames);

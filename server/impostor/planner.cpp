@@ -470,9 +470,9 @@ void Planner::select_gremm(float free_ms, bool all_true) {
   std::make_heap(options_.begin(), options_.end(), by_ratio);
   // The floor is only worth what it can save: drawing the objects that have no impostor. Once
   // every object has one, frames whose draws fill the budget get the forced bakes alone.
-  // A frame drawn all true (select_all_true) bakes with what that leaves, for the frames after
-  // it, and no floor or forced bake: nothing it draws needs one.
-  float remaining = all_true ? free_ms - all_true_extra_ms_
+  // A frame drawn all true (select_all_true; free_ms is then what that leaves) bakes for the
+  // frames after it, with no floor or forced bake: nothing it draws needs one.
+  float remaining = all_true ? free_ms
                     : cfg_.min_bake_fraction > 0.0f
                         ? std::max(free_ms, std::min(cfg_.min_bake_fraction * plan_.budget_ms,
                                                      plan_.unbaked_draw_ms))
@@ -579,21 +579,21 @@ void Planner::select_spare_true() {
 // object in view true at LOD 0 adds to the analysed draws (an impostor's quad, or the
 // fallback's coarsest LOD, replaced) against the free time. Bakes would only buy impostors that
 // this frame does not need; objects outside the view keep theirs.
-bool Planner::select_all_true(float free_ms) {
-  const float fraction = last_all_true_ ? 1.0f : cfg_.all_true_fraction;
+bool Planner::select_all_true(float free_ms, float& extra) {
+  const float limit = (last_all_true_ ? 1.0f : cfg_.all_true_fraction) * free_ms;
   last_all_true_ = false;
+  extra = 0.0f;
   if (!(cfg_.all_true_fraction > 0.0f) || !(free_ms > 0.0f)) return false;
-  float extra = 0.0f;
   std::size_t shown = 0;
   for (const Work& w : work_) {
     if (w.critical || !w.in_view) continue;
     const float now =
         w.fit.id != kNoEntry ? cost_.quad_ms() : cost_.true_ms(w.o->model, w.lods - 1);
     extra += cost_.true_ms(w.o->model, 0) - now;
+    if (!(extra <= limit)) return false;  // a large view stops here, not after every object
     ++shown;
   }
-  if (shown == 0 || !(extra <= fraction * free_ms)) return false;
-  all_true_extra_ms_ = extra;
+  if (shown == 0) return false;
   for (Work& w : work_)
     if (!w.critical && w.in_view) w.true_lod = 0;
   last_all_true_ = plan_.all_true = true;
@@ -872,7 +872,10 @@ const FramePlan& Planner::plan(const FrameInput& in, Device& dev) {
   const auto t_tail = Clock::now();
   switch (cfg_.planner) {
     case PlannerKind::gremm:
-      select_gremm(plan_.free_ms, select_all_true(plan_.free_ms));
+      if (float extra = 0.0f; select_all_true(plan_.free_ms, extra))
+        select_gremm(plan_.free_ms - extra, /*all_true=*/true);
+      else
+        select_gremm(plan_.free_ms, /*all_true=*/false);
       break;
     case PlannerKind::threshold:
       select_threshold();

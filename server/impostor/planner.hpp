@@ -133,7 +133,8 @@ struct FramePlan {
   std::uint32_t critical = 0, impostors = 0, true_draws = 0, fallbacks = 0, forced_bakes = 0;
   std::uint32_t failed_bakes = 0;  // chosen but the cache had no room
   std::uint32_t spare_true = 0;    // non-critical objects drawn true with spare time
-  bool all_true = false;           // the whole view fitted true: no bakes, every tree true at LOD 0
+  bool all_true =
+      false;  // the whole view fitted true: every tree true at LOD 0, bakes from the rest
 };
 
 class Planner {
@@ -181,7 +182,8 @@ class Planner {
   void select_threshold();
   void select_roundrobin();
   void select_spare_true();
-  bool select_all_true(float free_ms);
+  // True (and `extra`, what the true view adds to the draws) when the whole view fits.
+  bool select_all_true(float free_ms, float& extra);
   bool true_option(std::uint32_t wi, float q_cur, float cur_ms, int below_lod, float keep,
                    Option& out) const;
   void push_options(std::uint32_t wi, float q_old, std::vector<Option>& options) const;
@@ -219,7 +221,6 @@ class Planner {
   float tail_ema_ms_ = 0.0f;
   float spare_ms_ = 0.0f;   // free time the greedy left unspent this frame
   bool last_all_true_ = false;  // the previous frame was all true (select_all_true's hysteresis)
-  float all_true_extra_ms_ = 0.0f;  // what drawing the view all true adds (select_all_true)
   float device_ms_ = 0.0f;  // time spent in the device's calls this frame (not overhead)
   std::uint32_t rr_cursor_ = 0;
   bool rr_started_ = false;
