@@ -7,6 +7,8 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <glm/geometric.hpp>
+#include <glm/trigonometric.hpp>
 #include <nlohmann/json.hpp>
 #include <numeric>
 #include <optional>
@@ -48,8 +50,11 @@ Drives a camera path over the scene offscreen (headless EGL) and writes a JSON r
                           0.25; 0 = off)
   --frames DIR            save frames (and reference/diff images) as PNG into DIR
   --frame-log FILE.csv    one CSV row per frame: time, plan/bake/draw parts, bakes, trees,
-                          and the plan's budget, carry and estimates (for finding slow
-                          frames; the measured parts are exact only where timed=1)
+                          the plan's budget, carry and estimates, its fallbacks, forced
+                          bakes, cross-fades, stale impostors (shown at the failure
+                          angle or past it), whether it was drawn all true, and the PSNR
+                          of the frames compared (for finding slow or wrong frames; the
+                          measured parts are exact only where timed=1)
   --gl auto|device|surfaceless   EGL platform (default auto)
   --quiet                 no progress line
   --help                  this text
@@ -169,9 +174,11 @@ int run(const Options& o) {
   if (!o.frame_log.empty()) {
     frame_log.open(o.frame_log);
     if (!frame_log) return frame_log_error();
-    frame_log << "frame,t_s,frame_ms,timed,plan_ms,bake_ms,bakes,true_ms,quads_ms,draw_ms,"
-                 "critical,true_trees,impostors,scene_quality,triangles,budget_ms,carry_in_ms,"
-                 "free_ms,est_draw_ms,est_bake_ms,planned_ms,spare_true\n";
+    frame_log
+        << "frame,t_s,frame_ms,timed,plan_ms,bake_ms,bakes,true_ms,quads_ms,draw_ms,"
+           "critical,true_trees,impostors,scene_quality,triangles,budget_ms,carry_in_ms,"
+           "free_ms,est_draw_ms,est_bake_ms,planned_ms,spare_true,fallbacks,forced_bakes,fades,"
+           "fades_from_true,stale,all_true,psnr_db\n";
   }
 
   gl::ContextOptions copts;
@@ -183,6 +190,7 @@ int run(const Options& o) {
   if (!eng.init(cfg, err)) return std::fprintf(stderr, "canopy-bench: %s\n", err.c_str()), 1;
   engine::View view = eng.make_view();
   engine::View ref_view = eng.make_view();
+  const float fail_cos = std::cos(glm::radians(view.planner().config().failure_angle_deg));
   const int w = int(o.width), h = int(o.height);
   gl::Framebuffer fb(w, h), ref_fb(w, h);
   gl::Readback readback;
@@ -233,6 +241,7 @@ int run(const Options& o) {
     if (readback.pending() == 2) readback.finish(frame_img);
     readback.start(fb);
     const bool reference = o.reference_every > 0 && frames % o.reference_every == 0;
+    double frame_psnr = std::nan("");  // this frame against its reference, when it has one
     if (reference || !o.frames_dir.empty()) {
       const Clock::time_point ex = Clock::now();
       gl::Readback::read_now(fb, frame_img);
@@ -261,6 +270,7 @@ int run(const Options& o) {
           compare_both(shifted_img, shifted_psnr, shifted_box4);
         }
         compare_both(frame_img, psnr, psnr_box4);
+        frame_psnr = psnr.back();
         if (!o.frames_dir.empty()) {
           save_png(ref_img, o.frames_dir, "reference", frames);
           save_png(image::diff_image(frame_img, ref_img), o.frames_dir, "diff", frames);
@@ -283,16 +293,30 @@ int run(const Options& o) {
       static const impostor::FramePlan kNoPlan{};
       const impostor::FramePlan& p =
           o.mode == engine::Mode::Impostor ? view.planner().last_plan() : kNoPlan;
-      char row[384];
+      // Cross-fades in progress: both representations are drawn, a true one at its full cost.
+      // Stale: impostors shown at or past the failure angle (a failure once it lasts a frame).
+      unsigned fades = 0, fades_from_true = 0, stale = 0;
+      for (const impostor::DrawItem& d : p.draws) {
+        if (d.current.kind == impostor::Kind::impostor &&
+            glm::dot(d.view_dir_model, d.render_dir_model) <= fail_cos)
+          ++stale;
+        if (d.previous.kind == impostor::Kind::none) continue;
+        ++fades;
+        if (d.previous.kind == impostor::Kind::true_geometry) ++fades_from_true;
+      }
+      char row[448];
       std::snprintf(row, sizeof row,
                     "%lld,%.4f,%.3f,%d,%.3f,%.3f,%u,%.3f,%.3f,%.3f,%u,%u,%u,%.4f,%zu,"
-                    "%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%u\n",
-                    frames - 1, t_s, last_frame_ms, s.timed ? 1 : 0, s.plan_ms, s.bake_ms,
-                    s.bakes, s.true_ms, s.quads_ms, s.draw_ms, s.critical, s.true_draws,
-                    s.impostors, double(s.scene_quality), s.triangles, double(p.budget_ms),
+                    "%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%u,%u,%u,%u,%u,%u,%d,",
+                    frames - 1, t_s, last_frame_ms, s.timed ? 1 : 0, s.plan_ms, s.bake_ms, s.bakes,
+                    s.true_ms, s.quads_ms, s.draw_ms, s.critical, s.true_draws, s.impostors,
+                    double(s.scene_quality), s.triangles, double(p.budget_ms),
                     double(p.carry_in_ms), double(p.free_ms), double(p.est_draw_ms),
-                    double(p.est_bake_ms), double(p.planned_ms), p.spare_true);
+                    double(p.est_bake_ms), double(p.planned_ms), p.spare_true, p.fallbacks,
+                    p.forced_bakes, fades, fades_from_true, stale, p.all_true ? 1 : 0);
       frame_log << row;
+      if (std::isfinite(frame_psnr)) frame_log << frame_psnr;
+      frame_log << '\n';
     }
     if (tty && frames % 5 == 0)
       std::fprintf(stderr, "\r[bench %s] %5.1f/%.0f s  frames %lld  fps %5.1f   ", engine::mode_name(o.mode),

@@ -75,17 +75,28 @@ TEST(BenchCli, ShortImpostorRunWritesTheWholeReport) {
                      "--duration 2 --width 96 --height 64 --reference-every 5 --quiet --report " +
                      report.string() + " --frame-log " + log.string());
   ASSERT_EQ(r.code, 0) << r.output;
-  {  // one row per frame, numbered, each with the header's 22 columns and a positive time
+  {  // one row per frame, numbered, each with the header's 29 columns and a positive time;
+     // the last, the PSNR, filled on the frames compared (every 5th) and only there
     std::ifstream lf(log);
     std::string line;
     ASSERT_TRUE(std::getline(lf, line));
     EXPECT_EQ(line.rfind("frame,t_s,frame_ms,timed,", 0), 0u) << line;
+    EXPECT_EQ(std::count(line.begin(), line.end(), ','), 28) << line;
+    EXPECT_EQ(line.substr(line.rfind(',') + 1), "psnr_db");
     int rows = 0, bakes = 0;
     while (std::getline(lf, line)) {
       std::vector<std::string> cols;
       std::stringstream ss(line);
       for (std::string c; std::getline(ss, c, ',');) cols.push_back(c);
-      ASSERT_EQ(cols.size(), 22u) << line;
+      if (line.back() == ',') cols.emplace_back();  // getline drops an empty last field
+      ASSERT_EQ(cols.size(), 29u) << line;
+      if (rows % 5 == 0) {
+        ASSERT_FALSE(cols[28].empty()) << line;
+        EXPECT_GT(std::stod(cols[28]), 5.0) << line;
+        EXPECT_LE(std::stod(cols[28]), 99.0) << line;
+      } else {
+        EXPECT_TRUE(cols[28].empty()) << line;
+      }
       EXPECT_EQ(std::stoi(cols[0]), rows);
       EXPECT_NEAR(std::stod(cols[1]), 0.1 * rows, 1e-6) << "--fixed-dt 0.1";
       EXPECT_GT(std::stod(cols[2]), 0.0);
