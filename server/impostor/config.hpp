@@ -115,7 +115,8 @@ struct Config {
   // The whole view true when it fits: when drawing every non-critical object in view true at
   // LOD 0 costs at most this fraction of the free time (all of it while the last frame was
   // drawn so, against flapping), that frame draws them all true and bakes only with the time
-  // that leaves. A budget that affords true geometry gets its exact picture [off] (default 0.9)
+  // that leaves. A budget that affords true geometry gets its exact picture. Judged on measured
+  // LOD 0 costs only, so not in a view's first frame [off] (default 0.9)
   float all_true_fraction = 0;
   int roundrobin_per_frame = 0;  // roundrobin baseline: refreshes per frame          (default 2)
   float threshold_error = 0;     // threshold baseline: re-render when 1-q > this     (default 0.25)

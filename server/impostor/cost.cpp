@@ -46,6 +46,15 @@ float CostModel::true_ms(std::uint32_t model, int lod) const {
   return m ? m->draw[clamp_lod(lod)].estimate(initial_true_) : initial_true_;
 }
 
+std::optional<float> CostModel::measured_true_ms(std::uint32_t model, int lod) const {
+  const PerModel* m = find(model);
+  if (!m) return std::nullopt;
+  const int l = clamp_lod(lod);
+  if (m->draw[l].samples > 0) return m->draw[l].value;
+  if (m->bake[l].samples > 0) return m->bake[l].value;
+  return std::nullopt;
+}
+
 void CostModel::observe_bake(std::uint32_t model, int lod, float ms) {
   at(model).bake[clamp_lod(lod)].observe(ms, k_);
 }

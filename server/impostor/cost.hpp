@@ -12,6 +12,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "impostor/config.hpp"
@@ -35,6 +36,10 @@ class CostModel {
   [[nodiscard]] float bake_ms(std::uint32_t model, int lod) const;
   [[nodiscard]] float true_ms(std::uint32_t model, int lod) const;
   [[nodiscard]] float quad_ms() const { return quad_.estimate(initial_quad_); }
+  // true_ms(model, lod) only where something was measured: the true draw, or else a bake at
+  // that LOD (the same geometry drawn into a texture, so a bound from above); never the
+  // configured initial guess.
+  [[nodiscard]] std::optional<float> measured_true_ms(std::uint32_t model, int lod) const;
 
   void observe_bake(std::uint32_t model, int lod, float ms);
   void observe_true(std::uint32_t model, int lod, float ms);  // one instance drawn true

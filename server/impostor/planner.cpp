@@ -587,9 +587,14 @@ bool Planner::select_all_true(float free_ms, float& extra) {
   std::size_t shown = 0;
   for (const Work& w : work_) {
     if (w.critical || !w.in_view) continue;
+    // Not on a guess: at start-up the initial estimate makes any view look cheap, and a frame
+    // drawn all true on it bakes too little for the frames after it (they show stale shared
+    // impostors). The first frames bake as usual and measure.
+    const std::optional<float> lod0_ms = cost_.measured_true_ms(w.o->model, 0);
+    if (!lod0_ms) return false;
     const float now =
         w.fit.id != kNoEntry ? cost_.quad_ms() : cost_.true_ms(w.o->model, w.lods - 1);
-    extra += cost_.true_ms(w.o->model, 0) - now;
+    extra += *lod0_ms - now;
     if (!(extra <= limit)) return false;  // a large view stops here, not after every object
     ++shown;
   }

@@ -36,7 +36,8 @@
 //   when drawing every non-critical object in view true at LOD 0 costs at most
 //   all_true_fraction of the free time (all of it while the last frame was so), the frame draws
 //   them all true (`all_true`) and bakes, for the frames after it, only with the time that
-//   leaves (no floor, no forced bake): a budget that affords the exact picture gets it.
+//   leaves (no floor, no forced bake): a budget that affords the exact picture gets it. The
+//   LOD 0 costs must be measured (CostModel::measured_true_ms), never the initial guess.
 //   Config::planner selects the baselines instead: `threshold` (Schaufler 1995: bake for every
 //   object whose error 1-q exceeds threshold_error, no budget) and `roundrobin` (a fixed
 //   roundrobin_per_frame refreshes per frame, objects in id order, in turn). Every planner caps

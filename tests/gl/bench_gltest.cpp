@@ -211,26 +211,50 @@ TEST(BenchCli, FloorBoundFractionCountsFramesWhoseDrawsExceedTheBudget) {
 
 // A budget that affords the whole view true (impostors.all_true_fraction, on by default) gets
 // the exact picture: no impostor drawn, every reference frame equal to the impostored one; the
-// time left bakes impostors for when the view no longer fits.
+// time left bakes impostors for when the view no longer fits. Not on a guess: the first frame
+// has no measured cost yet, so it bakes as usual; from the second on the view is drawn true.
 TEST(BenchCli, ALooseBudgetDrawsTheWholeViewTrueAndExact) {
   namespace fs = std::filesystem;
   const fs::path dir = fs::temp_directory_path() / ("canopy-bench-all-" + std::to_string(getpid()));
   fs::create_directories(dir);
   std::ofstream(dir / "scene.json") << R"({"seed": 5, "terrain": {"size": [40, 40], "relief": 4},
       "species": [{"name": "t", "preset": "thesis-4k", "seed": 2, "count": 12}]})";
-  const fs::path report = dir / "r.json";
+  const fs::path report = dir / "r.json", log = dir / "frames.csv";
   const Exec r = run("--scene " + (dir / "scene.json").string() +
                      " --mode impostor --target-fps 2 --fixed-dt 0.1 --duration 2 --width 96"
                      " --height 64 --reference-every 5 --quiet --report " +
-                     report.string());
+                     report.string() + " --frame-log " + log.string());
   ASSERT_EQ(r.code, 0) << r.output;
+  std::ifstream lf(log);
+  std::string line;
+  ASSERT_TRUE(std::getline(lf, line));  // the header
+  int rows = 0, first_impostors = -1;
+  while (std::getline(lf, line)) {
+    std::vector<std::string> cols;
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) cols.push_back(c);
+    ASSERT_GE(cols.size(), 28u) << line;
+    const int impostors = std::stoi(cols[12]), all_true = std::stoi(cols[27]);
+    if (rows == 0) {
+      first_impostors = impostors;
+      EXPECT_EQ(all_true, 0) << "frame 0: nothing measured, the whole view not drawn true";
+      EXPECT_GT(std::stoi(cols[6]), 0) << "frame 0 bakes";
+    } else {
+      EXPECT_EQ(all_true, 1) << line;
+      EXPECT_EQ(impostors, 0) << line;
+      if (rows % 5 == 0) {
+        ASSERT_EQ(cols.size(), 29u) << line;
+        EXPECT_DOUBLE_EQ(std::stod(cols[28]), 99.0) << "pixel for pixel: " << line;
+      }
+    }
+    ++rows;
+  }
+  EXPECT_EQ(rows, 20);
   std::ifstream f(report);
   const nlohmann::json j = nlohmann::json::parse(f);
-  EXPECT_EQ(j["impostors_displayed"], 0);
+  EXPECT_EQ(j["impostors_displayed"], first_impostors) << "only the first frame shows any";
   EXPECT_GT(j["impostor_renders"].get<int>(), 0);
-  EXPECT_DOUBLE_EQ(j["mean_scene_quality"].get<double>(), 1.0);
   EXPECT_EQ(j["reference"]["frames_compared"], 4);
-  EXPECT_DOUBLE_EQ(j["reference"]["psnr_db_min"].get<double>(), 99.0) << "pixel for pixel";
   fs::remove_all(dir);
 }
 

@@ -47,5 +47,20 @@ TEST(ImpostorCost, QuadsArePerQuad) {
   EXPECT_FLOAT_EQ(m.quad_ms(), 0.005f);
 }
 
+TEST(ImpostorCost, MeasuredTrueCostIsNeverTheGuess) {
+  CostModel m;
+  EXPECT_FALSE(m.measured_true_ms(0, 0).has_value()) << "nothing seen: only the 1 ms guess";
+  m.observe_bake(0, 0, 5.0f);  // a bake draws the same geometry: it stands in, from above
+  ASSERT_TRUE(m.measured_true_ms(0, 0).has_value());
+  EXPECT_FLOAT_EQ(*m.measured_true_ms(0, 0), 5.0f);
+  EXPECT_FLOAT_EQ(m.true_ms(0, 0), 1.0f) << "the estimate itself is untouched";
+  m.observe_true(0, 0, 3.0f);  // the true draw, once measured, wins
+  EXPECT_FLOAT_EQ(*m.measured_true_ms(0, 0), 3.0f);
+  EXPECT_FALSE(m.measured_true_ms(0, 1).has_value()) << "per LOD";
+  EXPECT_FALSE(m.measured_true_ms(7, 0).has_value()) << "per model";
+  m.observe_true(1, 0, NAN);  // a bad sample is no measurement
+  EXPECT_FALSE(m.measured_true_ms(1, 0).has_value());
+}
+
 }  // namespace
 }  // namespace canopy::impostor

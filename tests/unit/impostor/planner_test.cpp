@@ -835,7 +835,8 @@ TEST(ImpostorPlanner, WholeViewDrawnTrueWhenItFits) {
   // counts them at their fallback, LOD 2 (5 ms), and all ten at LOD 0 add 15 ms. The whole
   // view is drawn true when that is at most 0.9 of the free time (the default), and stays so
   // while it is at most all of it; otherwise the frame bakes as usual. A frame drawn all true
-  // bakes (for later frames) only with the time that leaves, never forced.
+  // bakes (for later frames) only with the time that leaves, never forced. The LOD 0 cost must
+  // be measured, not the configured guess.
   Config c = quiet_config();
   c.all_true_fraction = 0.0f;    // the default, 0.9
   c.carry_max_fraction = -1.0f;  // no carry: each frame's free time is its budget less 5 ms
@@ -883,6 +884,17 @@ TEST(ImpostorPlanner, WholeViewDrawnTrueWhenItFits) {
   const FramePlan& fresh = fresh_planner->plan(input(camera_at({0, 0, 0}), objs, edge), dev);
   EXPECT_FALSE(fresh.all_true);
   EXPECT_FALSE(fresh.bakes.empty());
+  // Not on a guess: with no true draw or bake of the model measured, the 1 ms initial estimate
+  // would make the view look cheap; the frame bakes as usual (and measures). A measured bake
+  // stands in for the true draw, from above: 2 ms per tree here adds the same 15 ms.
+  Planner guess(c);
+  const FramePlan& g1 = guess.plan(input(camera_at({0, 0, 0}), objs, 1000.0f), dev);
+  EXPECT_FALSE(g1.all_true);
+  EXPECT_FALSE(g1.bakes.empty());
+  Planner baked(c);
+  baked.cost().observe_bake(0, 0, 2.0f);
+  baked.cost().observe_true(0, 2, 0.5f);
+  EXPECT_TRUE(baked.plan(input(camera_at({0, 0, 0}), objs, fits), dev).all_true);
   // [off]: never, however loose the budget.
   c.all_true_fraction = -1.0f;
   const auto off_planner = make();
