@@ -393,12 +393,19 @@ int run(const Options& o) {
   if (psnr.empty()) {
     j["reference"] = nullptr;
   } else {
+    // Exact frames (the whole view drawn true) score the 99 dB cap, so a few of them lift the
+    // mean of the dB values by more than any change to the impostors: the median and the count
+    // say how the other frames fared.
+    const auto exact = std::count_if(psnr.begin(), psnr.end(), [](double v) { return v >= 99.0; });
     j["reference"] = {{"frames_compared", psnr.size()},
+                      {"exact_frames", exact},
                       {"psnr_db_mean", mean(psnr)},
+                      {"psnr_db_median", percentile(psnr, 0.5)},
                       {"psnr_db_min", *std::min_element(psnr.begin(), psnr.end())},
                       // Both frames averaged over 4x4 blocks first: without the pixel-level
                       // aliasing of one-pixel foliage, which caps the plain PSNR near 20 dB.
                       {"psnr_box4_db_mean", mean(psnr_box4)},
+                      {"psnr_box4_db_median", percentile(psnr_box4, 0.5)},
                       {"psnr_box4_db_min", *std::min_element(psnr_box4.begin(), psnr_box4.end())},
                       // The same cameras drawn as true geometry in the same run: a speed ratio
                       // that machine load cannot skew (both sides see the same load).

@@ -164,6 +164,14 @@ TEST(BenchCli, ShortImpostorRunWritesTheWholeReport) {
             j["reference"]["psnr_db_mean"].get<double>() - 0.01);
   EXPECT_GE(j["reference"]["psnr_box4_db_min"].get<double>(),
             j["reference"]["psnr_db_min"].get<double>() - 0.01);
+  // The medians lie between the minimum and the cap; exact frames are counted.
+  for (const char* m : {"psnr_db", "psnr_box4_db"}) {
+    const double median = j["reference"][std::string(m) + "_median"].get<double>();
+    EXPECT_GE(median, j["reference"][std::string(m) + "_min"].get<double>()) << m;
+    EXPECT_LE(median, 99.0) << m;
+  }
+  EXPECT_GE(j["reference"]["exact_frames"].get<int>(), 0);
+  EXPECT_LE(j["reference"]["exact_frames"].get<int>(), 4);
   // The default --reference-shift: true geometry against itself a quarter pixel off differs
   // (under 99 dB, the cap for equal images), yet far less than a blank frame would.
   const auto& shifted = j["reference"]["shifted_true"];
@@ -255,6 +263,9 @@ TEST(BenchCli, ALooseBudgetDrawsTheWholeViewTrueAndExact) {
   EXPECT_EQ(j["impostors_displayed"], first_impostors) << "only the first frame shows any";
   EXPECT_GT(j["impostor_renders"].get<int>(), 0);
   EXPECT_EQ(j["reference"]["frames_compared"], 4);
+  EXPECT_EQ(j["reference"]["exact_frames"], 3) << "frames 5, 10 and 15; not frame 0";
+  EXPECT_DOUBLE_EQ(j["reference"]["psnr_db_median"].get<double>(), 99.0);
+  EXPECT_LT(j["reference"]["psnr_db_min"].get<double>(), 99.0) << "frame 0 shows impostors";
   fs::remove_all(dir);
 }
 
