@@ -86,12 +86,16 @@ def row_pair(scene, target, t, i):
     shifted = ref.get("shifted_true") or {}
     yardstick = ("%.1f / %.1f" % (shifted["psnr_db_mean"], shifted["psnr_box4_db_mean"])
                if shifted else "-")
-    return ("| %s | %d | %g | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s |" % (
+    median = ("%s / %s" % (fmt(ref.get("psnr_db_median")), fmt(ref.get("psnr_box4_db_median")))
+              if ref else "-")
+    exact = ("%d / %d" % (ref["exact_frames"], ref["frames_compared"])
+             if "exact_frames" in ref else "-")
+    return ("| %s | %d | %g | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s |" % (
         os.path.basename(scene).replace(".json", ""), i["instances"], target,
         fmt(t["fps"]["mean"], "%.2f"), fmt(i["fps"]["mean"], "%.2f"),
         fmt(i["fps"].get("after_warmup"), "%.2f"), fmt(ratio, "%.1fx"),
         fmt(100 * i["failure_rate"], "%.2f %%"), fmt(ref.get("psnr_db_mean")),
-        fmt(ref.get("psnr_box4_db_mean")), fmt(i["mean_scene_quality"], "%.2f"),
+        fmt(ref.get("psnr_box4_db_mean")), median, exact, fmt(i["mean_scene_quality"], "%.2f"),
         fmt(pct(i.get("floor_bound_fraction")), "%.0f %%"), yardstick))
 
 
@@ -101,14 +105,17 @@ def pct(v):
 
 # "after 2 s": the impostored rate without the start-up (canopy-bench's fps.after_warmup).
 # "PSNR 4x4": both frames averaged over 4x4 blocks first (no pixel-level foliage aliasing).
+# "median", "exact": the median PSNR (plain / 4x4) and the compared frames that equal their
+# reference (the whole view drawn true: 99 dB, the cap, which lifts the mean of the dB values).
 # "floor-bound": frames whose planned draws exceed the frame budget itself (the target is
 # then out of the planner's reach; canopy-bench's floor_bound_fraction).
 # "truth 1/4 px off": true geometry against itself turned a quarter pixel, plain / 4x4: what
 # two correct renderings of the scene score (canopy-bench's reference.shifted_true).
 HEADER = ("| scene | instances | target FPS | true FPS | impostored FPS | after 2 s | ratio |"
-          " failure rate | PSNR mean (dB) | PSNR 4x4 (dB) | scene quality | floor-bound |"
-          " truth 1/4 px off (dB) |\n"
-          "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+          " failure rate | PSNR mean (dB) | PSNR 4x4 (dB) | median (dB) | exact | scene quality |"
+          " floor-bound | truth 1/4 px off (dB) |\n"
+          "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
+          " --- |")
 
 
 def machine():
