@@ -25,6 +25,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BENCH = os.environ.get("CANOPY_BENCH") or os.path.join(ROOT, "build", "bin", "canopy-bench")
 SCENES = os.path.join(ROOT, "server", "scenes")
 HOSTS = []  # every report's "host" (the machine's CPU shares during that run)
+TIGHT_THRESHOLD = 0.1  # --planners: threshold's error for its second, stronger run
 SHIFTS = []  # every report's "reference.shifted_true" (true geometry against itself, shifted)
 
 
@@ -217,6 +218,7 @@ def planners(args):
     threshold has no budget and roundrobin a fixed refresh count, so their frame rate is
     whatever their work costs; GREMM's follows its target. "At equal frame rate" therefore
     means GREMM run with its target set to the rate a baseline achieved, in the same series.
+    threshold runs twice: at its default error (0.25) and at TIGHT_THRESHOLD.
     """
     scene = args.scene or os.path.join(SCENES, "thesis-23k-160.json")
     table = ["| planner | target | achieved FPS | failure rate (%) | pops | PSNR mean (dB) |"
@@ -224,8 +226,8 @@ def planners(args):
              "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     achieved = {}
 
-    def one(planner, target, label):
-        i = run(args, scene, "impostor", target, args.duration, ["--planner", planner])
+    def one(planner, target, label, on=scene):
+        i = run(args, on, "impostor", target, args.duration, ["--planner", planner])
         ref = i.get("reference") or {}
         # The baselines are given the same --target-fps, but it does not steer them.
         shown_target = "%g" % target if planner == "gremm" else "-"
@@ -238,7 +240,18 @@ def planners(args):
 
     for p in ("gremm", "threshold", "roundrobin"):
         achieved[p] = one(p, 20, p)
-    for p in ("threshold", "roundrobin"):
+    # threshold at its default error (0.25) bakes almost nothing after its first frame; a
+    # tighter one is the stronger baseline, so it runs too, from a copy of the scene.
+    with open(scene) as f:
+        tight = json.load(f)
+    tight.setdefault("impostors", {})["threshold_error"] = TIGHT_THRESHOLD
+    tight_scene = os.path.join(args.out, os.path.basename(scene).replace(
+        ".json", "-threshold-%g.json" % TIGHT_THRESHOLD))
+    with open(tight_scene, "w") as f:
+        json.dump(tight, f)
+    tight_label = "threshold %g" % TIGHT_THRESHOLD
+    achieved[tight_label] = one("threshold", 20, tight_label, tight_scene)
+    for p in ("threshold", tight_label, "roundrobin"):
         target = round(achieved[p], 1)
         if target > 0:
             one("gremm", target, "gremm at %s's rate" % p)
