@@ -85,6 +85,12 @@ struct Config {
 
   // --- planning, §8 -------------------------------------------------------------------------
   PlannerKind planner = PlannerKind::gremm;
+  // The greedy ranks bakes by importance^this x quality gain per millisecond; 1 is the thesis's
+  // benefit (importance x gain). Below 1 it leans less on importance: the picture counts every
+  // tree's pixels, and the scene quality its worst tree, and with the full weight the far trees
+  // were left stale while near ones were re-baked every frame (docs/results.md, 21st run).
+  // BakeItem::benefit stays the thesis's                                        (default 0.5)
+  float importance_exponent = 0;
   float carry_max_fraction = 0;  // carried time bounded by this * frame budget [off] (default 0.5)
   // Time owed by frames that ran over their allotment (measured, see FrameInput::last_frame_ms)
   // is carried up to this * budget, so the mean frame time meets the budget even when the

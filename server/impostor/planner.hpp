@@ -18,22 +18,22 @@
 //   estimated draw time; candidates = per impostor in use the object with the largest
 //   (1-q)*tau, plus every object with no impostor (q_old = 0); one option per LOD with
 //   benefit (q_new - q_old)*tau (the LOD aspect by what the LOD loses at the object's size on
-//   screen, quality.hpp) and time phi(model, LOD); greedy by benefit/time until the
-//   best no longer fits; at least min_bakes_per_frame bakes even if nothing fits (for options
-//   that gain at least forced_min_gain: objects that need one), and up to
-//   min_bake_fraction*budget of bake time while objects lack an impostor (never starve; that
-//   floor is capped by those objects' draw time); unspent time is carried to the next frame
-//   (bounded by carry_max_fraction*budget, or, when last_frame_ms is given, the time allotted
-//   last frame (budget + its carry) minus the time it took: an integrator, so a steady cost
-//   the plan does not see, such as the caller's readback, is absorbed and the mean frame time
-//   converges on the budget; debt up to debt_max_fraction*budget, at most
-//   carry_max_fraction*budget of it from one frame). Objects on a re-rendered impostor switch
-//   to the new one when it fits them better. Objects with no usable impostor that were not baked
-//   are drawn true at their coarsest LOD (`fallback`). GREMM then spends what the bakes left of the
-//   free time (spare_true_fraction of it) on drawing the non-critical objects in view that gain
-//   most quality per millisecond true (at their best LOD) instead of as impostors (`spare_true`;
-//   those drawn so last frame get a spare_true_keep bonus against churn). Before any of that,
-//   when drawing every non-critical object in view true at LOD 0 costs at most
+//   screen, quality.hpp) and time phi(model, LOD); greedy by rank/time, rank = (q_new -
+//   q_old)*tau^importance_exponent (0.5; 1 is the thesis's benefit), until the best no longer fits;
+//   at least min_bakes_per_frame bakes even if nothing fits (for options that gain at least
+//   forced_min_gain: objects that need one), and up to min_bake_fraction*budget of bake time while
+//   objects lack an impostor (never starve; that floor is capped by those objects' draw time);
+//   unspent time is carried to the next frame (bounded by carry_max_fraction*budget, or, when
+//   last_frame_ms is given, the time allotted last frame (budget + its carry) minus the time it
+//   took: an integrator, so a steady cost the plan does not see, such as the caller's readback, is
+//   absorbed and the mean frame time converges on the budget; debt up to debt_max_fraction*budget,
+//   at most carry_max_fraction*budget of it from one frame). Objects on a re-rendered impostor
+//   switch to the new one when it fits them better. Objects with no usable impostor that were not
+//   baked are drawn true at their coarsest LOD (`fallback`). GREMM then spends what the bakes left
+//   of the free time (spare_true_fraction of it) on drawing the non-critical objects in view that
+//   gain most quality per millisecond true (at their best LOD) instead of as impostors
+//   (`spare_true`; those drawn so last frame get a spare_true_keep bonus against churn). Before any
+//   of that, when drawing every non-critical object in view true at LOD 0 costs at most
 //   all_true_fraction of the free time (all of it while the last frame was so), the frame draws
 //   them all true (`all_true`) and bakes, for the frames after it, only with the time that
 //   leaves (no floor, no forced bake): a budget that affords the exact picture gets it. The

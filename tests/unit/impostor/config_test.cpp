@@ -26,6 +26,7 @@ TEST(ImpostorConfig, ZeroMeansDefault) {
   EXPECT_FLOAT_EQ(r.spare_true_fraction, 1.0f);
   EXPECT_FLOAT_EQ(r.spare_true_keep, 1.5f);
   EXPECT_FLOAT_EQ(r.all_true_fraction, 0.9f);
+  EXPECT_FLOAT_EQ(r.importance_exponent, 0.5f);
   EXPECT_EQ(r.planner_threads, 2);
   EXPECT_FLOAT_EQ(r.carry_max_fraction, 0.5f);
   EXPECT_FLOAT_EQ(r.debt_max_fraction, 2.0f);
@@ -81,6 +82,13 @@ TEST(ImpostorConfig, NegativeSwitchesOffOnlyWhereAllowed) {
   Config all;
   all.all_true_fraction = -1.0f;  // [off]: the view is never drawn all true for fitting
   EXPECT_FLOAT_EQ(all.resolved().all_true_fraction, 0.0f);
+  Config rank;
+  rank.importance_exponent = 1.0f;  // the thesis's benefit; no "off", and kept in its range
+  EXPECT_FLOAT_EQ(rank.resolved().importance_exponent, 1.0f);
+  rank.importance_exponent = -1.0f;
+  EXPECT_FLOAT_EQ(rank.resolved().importance_exponent, 0.5f);
+  rank.importance_exponent = 100.0f;
+  EXPECT_FLOAT_EQ(rank.resolved().importance_exponent, 4.0f);
   Config debt;
   debt.debt_max_fraction = -1.0f;  // [off]: debt bounded like the savings
   EXPECT_FLOAT_EQ(debt.resolved().debt_max_fraction, 0.0f);

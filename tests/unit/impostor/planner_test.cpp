@@ -830,6 +830,34 @@ TEST(ImpostorPlanner, SpareTimeDrawsTheTreesThatGainMostTrue) {
   EXPECT_LE(all.plan.planned_ms, all.plan.budget_ms + 1e-4f);
 }
 
+TEST(ImpostorPlanner, ImportanceExponentWeighsTheGainAgainstImportance) {
+  // Two trees of two models, both baked in frame 1; the camera then moves 2.5 m sideways.
+  // Tree 0, central and 22 m off: importance 0.226, its impostor at quality 0.890 (gain 0.110).
+  // Tree 1, off to the side: importance 0.124, at 0.823 (gain 0.177). One bake (1 ms) fits.
+  // The thesis's rank (exponent 1): 0.226 * 0.110 = 0.025 > 0.124 * 0.177 = 0.022, tree 0.
+  // The default square root: 0.475 * 0.110 = 0.052 < 0.352 * 0.177 = 0.062, tree 1.
+  for (const float e : {1.0f, 0.0f}) {  // 0: the default, 0.5
+    Config c = quiet_config();
+    c.importance_exponent = e;
+    c.initial_bake_ms = 1.0f;
+    c.min_bakes_per_frame = -1;
+    c.min_bake_fraction = -1.0f;
+    c.carry_max_fraction = -1.0f;
+    c.debt_max_fraction = -1.0f;
+    RecordingDevice dev;
+    Planner planner(c);
+    const std::vector<VisibleObject> objs{tree(0, {0.0f, 0.0f, -22.0f}, 0),
+                                          tree(1, {9.0f, 0.0f, -14.0f}, 1)};
+    ASSERT_EQ(planner.plan(input(camera_at({0, 0, 0}), objs, 100.0f), dev).bakes.size(), 2u);
+    const FramePlan& p = planner.plan(input(camera_at({2.5f, 0, 0}), objs, 1.5f, 16.0), dev);
+    ASSERT_EQ(p.bakes.size(), 1u) << "exponent " << e;
+    EXPECT_EQ(p.bakes[0].request.object, e == 1.0f ? 0u : 1u) << "exponent " << e;
+    // The benefit reported is the thesis's, importance x gain, whatever the rank.
+    const float tau = p.draws[p.bakes[0].request.object].importance;
+    EXPECT_NEAR(p.bakes[0].benefit, tau * (e == 1.0f ? 0.110f : 0.177f), 0.002f);
+  }
+}
+
 TEST(ImpostorPlanner, WholeViewDrawnTrueWhenItFits) {
   // Ten trees of one model, three LODs (true: 2, 1 and 0.5 ms), none cached: the analysis
   // counts them at their fallback, LOD 2 (5 ms), and all ten at LOD 0 add 15 ms. The whole
