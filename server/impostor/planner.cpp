@@ -414,17 +414,11 @@ void Planner::push_options(std::uint32_t wi, float q_old, std::vector<Option>& o
   const float weight = e == 1.0f ? w.tau : e == 0.5f ? std::sqrt(w.tau) : std::pow(w.tau, e);
   for (int lod = 0; lod < w.lods; ++lod) {
     const float q_new = new_quality(w, lod, res);
-    const float benefit = (q_new - q_old) * w.tau;
-    if (!(q_new - q_old > kMinGain) || !(benefit > 0.0f)) continue;
+    const float gain = q_new - q_old, benefit = gain * w.tau;
+    if (!(gain > kMinGain) || !(benefit > 0.0f)) continue;
     const float time = cost_.bake_ms(w.o->model, lod) - saved;
-    const Option o{(q_new - q_old) * weight / std::max(time, 1e-6f),
-                   benefit,
-                   time,
-                   q_new,
-                   q_old,
-                   wi,
-                   lod,
-                   1.0f};
+    const Option o{
+        gain * weight / std::max(time, 1e-6f), benefit, time, q_new, q_old, wi, lod, 1.0f};
     if (!any || o.ratio > best.ratio) best = o;
     any = true;
   }

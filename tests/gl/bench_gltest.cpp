@@ -34,6 +34,15 @@ Exec run(const std::string& args) {
   return r;
 }
 
+// One --frame-log row's fields, an empty last one included (the PSNR of a frame not compared).
+std::vector<std::string> csv_fields(const std::string& line) {
+  std::vector<std::string> cols;
+  std::stringstream ss(line);
+  for (std::string c; std::getline(ss, c, ',');) cols.push_back(c);
+  if (!line.empty() && line.back() == ',') cols.emplace_back();  // getline drops it
+  return cols;
+}
+
 TEST(BenchCli, UsageErrorsExitTwoWithOneLine) {
   for (const char* args :
        {"", "--scene s.json", "--scene s.json --report r.json --mode fast",
@@ -85,10 +94,7 @@ TEST(BenchCli, ShortImpostorRunWritesTheWholeReport) {
     EXPECT_EQ(line.substr(line.rfind(',') + 1), "psnr_db");
     int rows = 0, bakes = 0;
     while (std::getline(lf, line)) {
-      std::vector<std::string> cols;
-      std::stringstream ss(line);
-      for (std::string c; std::getline(ss, c, ',');) cols.push_back(c);
-      if (line.back() == ',') cols.emplace_back();  // getline drops an empty last field
+      const std::vector<std::string> cols = csv_fields(line);
       ASSERT_EQ(cols.size(), 29u) << line;
       if (rows % 5 == 0) {
         ASSERT_FALSE(cols[28].empty()) << line;
@@ -238,9 +244,7 @@ TEST(BenchCli, ALooseBudgetDrawsTheWholeViewTrueAndExact) {
   ASSERT_TRUE(std::getline(lf, line));  // the header
   int rows = 0, first_impostors = -1;
   while (std::getline(lf, line)) {
-    std::vector<std::string> cols;
-    std::stringstream ss(line);
-    for (std::string c; std::getline(ss, c, ',');) cols.push_back(c);
+    const std::vector<std::string> cols = csv_fields(line);
     ASSERT_GE(cols.size(), 28u) << line;
     const int impostors = std::stoi(cols[12]), all_true = std::stoi(cols[27]);
     if (rows == 0) {
