@@ -39,6 +39,10 @@ Cache::Cache(const Config& cfg) : cfg_(cfg.resolved()) {
   for (int t = cfg_.min_texels; t <= cfg_.max_texels; t *= 2) class_texels_.push_back(t);
   const double mb = static_cast<double>(cfg_.cache_mb);
   budget_ = static_cast<std::uint64_t>(std::max(mb, 0.0) * 1024.0 * 1024.0);
+  // The budget holds at least min_largest impostors of the largest class (config.hpp).
+  const auto min_largest = static_cast<std::uint64_t>(std::max(cfg_.min_largest, 0));
+  while (class_texels_.size() > 1 && bytes_of(class_count() - 1) * min_largest > budget_)
+    class_texels_.pop_back();
   const float bin = std::clamp(cfg_.index_bin_deg, 1.0f, 90.0f);
   el_bins_ = std::max(1, static_cast<int>(std::ceil(180.0f / bin)));
   az_bins_ = std::max(1, static_cast<int>(std::ceil(360.0f / bin)));

@@ -61,6 +61,7 @@ const std::vector<Field>& fields() {
       {"min_texels", &Config::min_texels, 32.0, false, 1.0, 8192.0},
       {"max_texels", &Config::max_texels, 512.0, false, 1.0, 8192.0},
       {"max_impostors", &Config::max_impostors, 4096.0, false, 1.0, 1 << 22},
+      {"min_largest", &Config::min_largest, 16.0, true, 0.0, 1 << 22},
       {"index_bin_deg", &Config::index_bin_deg, 0.0, false, 1.0, 90.0},
       {"importance_exponent", &Config::importance_exponent, 0.5, false, 0.01, 4.0},
       {"carry_max_fraction", &Config::carry_max_fraction, 0.5, true, 0.0, 100.0},

@@ -81,6 +81,10 @@ struct Config {
   int min_texels = 0;       // smallest texture size class (square, power of two) (default 32)
   int max_texels = 0;       // largest texture size class, rmax of eq 5.18 (default 512)
   int max_impostors = 0;    // hard cap on entries, all models together (default 4096)
+  // The budget holds at least this many impostors of the largest size class: classes too big
+  // for that are not used. A few large impostors shared by every tree in view left nothing to
+  // evict, ever (a 4 MiB cache wedged at 14 entries, trees drawn true for want of one)
+  int min_largest = 0;      // [off: every class up to max_texels]              (default 16)
   float index_bin_deg = 0;  // angular size of the direction index bins (default = k_dir_deg)
 
   // --- planning, §8 -------------------------------------------------------------------------

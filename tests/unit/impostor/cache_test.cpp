@@ -45,6 +45,24 @@ TEST(ImpostorCache, SizeClassesAndBytes) {
   EXPECT_EQ(cache.budget_bytes(), 64u * 1024u * 1024u);
 }
 
+TEST(ImpostorCache, TheBudgetHoldsSixteenOfTheLargestClass) {
+  // 512 x 512 costs 1398101 bytes and 256 x 256 349525: 16 of them need 21.3 MiB and 5.3 MiB.
+  Config c;
+  c.cache_mb = 4.0f;  // below 16 x 256: the largest class used is 128 (16 x 87381 = 1.3 MiB)
+  EXPECT_EQ(Cache(c).max_texels(), 128);
+  c.cache_mb = 6.0f;
+  EXPECT_EQ(Cache(c).max_texels(), 256);
+  c.cache_mb = 22.0f;
+  EXPECT_EQ(Cache(c).max_texels(), 512);
+  c.cache_mb = 4.0f;
+  c.min_largest = -1;  // off: every class up to max_texels
+  EXPECT_EQ(Cache(c).max_texels(), 512);
+  c.min_largest = 0;
+  c.cache_mb = 1e-3f;  // smaller than 16 of any class: the smallest is kept
+  EXPECT_EQ(Cache(c).class_count(), 1);
+  EXPECT_EQ(Cache(c).max_texels(), 32);
+}
+
 TEST(ImpostorCache, BestFitQualityByHand) {
   RecordingDevice dev;
   Cache cache;
@@ -164,6 +182,7 @@ TEST(ImpostorCache, DeviceWithoutRoomReplacesAnEntryOfTheSameClass) {
     dev.report_room = report_room;
     Config c;
     c.cache_mb = 45000.0f / 1048576.0f;  // one 32x32 and one 64x64, not one more 64x64
+    c.min_largest = -1;                  // (which would otherwise drop the 64x64 class)
     Cache cache(c);
     const EntryId small = cache.insert(dev, entry(yawed(0), 0));
     const EntryId big = cache.insert(dev, entry(yawed(90), 1));

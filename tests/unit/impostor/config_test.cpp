@@ -18,6 +18,7 @@ TEST(ImpostorConfig, ZeroMeansDefault) {
   EXPECT_FLOAT_EQ(r.cache_mb, 64.0f);
   EXPECT_EQ(r.min_texels, 32);
   EXPECT_EQ(r.max_texels, 512);
+  EXPECT_EQ(r.min_largest, 16);
   EXPECT_EQ(r.roundrobin_per_frame, 2);
   EXPECT_EQ(r.min_bakes_per_frame, 1);
   EXPECT_FLOAT_EQ(r.transition_ms, 250.0f);

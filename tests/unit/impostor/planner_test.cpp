@@ -450,7 +450,7 @@ TEST(ImpostorPlanner, MemoryBudgetNeverExceededOnARandomFlight) {
     o.yaw_deg = u(rng) * 3.0f;
     objs.push_back(o);
   }
-  std::uint64_t bakes = 0;
+  std::uint64_t bakes = 0, late_fallbacks = 0;
   for (int f = 0; f < 300; ++f) {
     const float t = static_cast<float>(f) * 0.02f;
     const glm::vec3 eye(30.0f * std::cos(t), 2.0f, 30.0f * std::sin(t));
@@ -470,10 +470,16 @@ TEST(ImpostorPlanner, MemoryBudgetNeverExceededOnARandomFlight) {
       ASSERT_LE(d.blend, 1.0f);
     }
     bakes += p.bakes.size();
+    if (f >= 200) late_fallbacks += p.fallbacks;
   }
   EXPECT_EQ(dev.bad_releases, 0u);
   EXPECT_EQ(dev.bad_bakes, 0u);
   EXPECT_GT(bakes, 50u);
+  // Not wedged: with 512 x 512 impostors allowed, a cache this small could fill with a few, each
+  // the best fit of some tree in view, so nothing could be evicted and up to 38 trees a frame
+  // were drawn true for want of one to the end (8 of 12 seeds). min_largest keeps the classes
+  // small enough: 0.1-0.5 a frame over those seeds.
+  EXPECT_LT(late_fallbacks, 100u);
   EXPECT_GT(planner.cache().stats().evictions, 0u);  // the small cache really was under pressure
 }
 
