@@ -31,6 +31,8 @@ constexpr std::size_t kAnalysisBlock = 256;  // objects per block of the analysi
 constexpr float kHysteresis =
     0.02f;  // keep the displayed impostor unless another is this much better
 constexpr float kMinGain = 0.002f;  // q_new - q_old below this is rounding, not an improvement
+// served_by() looks at this many objects without an impostor per frame, at most (a few ms)
+constexpr std::size_t kMaxServedScan = std::size_t{1} << 18;
 
 bool finite3(glm::vec3 v) {
   return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
@@ -56,6 +58,7 @@ struct Planner::Work {
   bool critical = false;
   bool in_view = false;  // in the primary view (g > 0)
   bool chosen = false;
+  float served_q = 0.0f;  // > 0: a bake chosen this frame for another object serves it this well
   bool baked = false;
   bool rematched = false;  // rematch() has seen this frame's bakes (it runs once)
   Fit fit;
@@ -153,7 +156,7 @@ class Planner::Helper {
 
 Planner::Planner(const Config& cfg, Cache& shared)
     : cfg_(cfg.resolved()), cost_(cfg_), cache_(shared) {
-  init_lod_defaults();
+  init_derived();
 }
 
 Planner::Planner(const Config& cfg)
@@ -161,10 +164,11 @@ Planner::Planner(const Config& cfg)
       cost_(cfg_),
       own_cache_(std::make_unique<Cache>(cfg_)),
       cache_(*own_cache_) {
-  init_lod_defaults();
+  init_derived();
 }
 
-void Planner::init_lod_defaults() {
+void Planner::init_derived() {
+  cos_k_dir_ = std::cos(glm::radians(cfg_.k_dir_deg));
   for (int lod = 0; lod < CostModel::kMaxLods; ++lod) {
     default_lod_quality_[static_cast<std::size_t>(lod)] = lod_quality(lod, cfg_.lod_quality_step);
   }
@@ -402,9 +406,10 @@ float Planner::new_quality(const Work& w, int lod, float res) const {
 
 void Planner::push_options(std::uint32_t wi, float q_old, std::vector<Option>& options) const {
   const Work& w = work_[wi];
-  const bool has_impostor = w.fit.id != kNoEntry;
-  // An object without an impostor is drawn true (coarsest LOD) unless baked: baking saves that.
-  const float saved = has_impostor ? 0.0f : cost_.true_ms(w.o->model, w.lods - 1) - cost_.quad_ms();
+  // An object without an impostor is drawn true (coarsest LOD) unless baked: baking saves that
+  // (unless another object's bake already serves it: served_by() counted that saving).
+  const bool drawn_true = w.fit.id == kNoEntry && !(w.served_q > 0.0f);
+  const float saved = drawn_true ? cost_.true_ms(w.o->model, w.lods - 1) - cost_.quad_ms() : 0.0f;
   // The greedy takes a line's options best ratio first and then marks the line done (or stops
   // if it does not fit), so only each line's best-ratio option can ever be taken.
   Option best;
@@ -430,6 +435,7 @@ void Planner::push_options(std::uint32_t wi, float q_old, std::vector<Option>& o
 void Planner::begin_candidates() {
   options_.clear();
   used_entries_.clear();
+  unbaked_.clear();
   const std::size_t cap = cache_.index_capacity();
   if (entry_candidate_.size() < cap) {
     entry_candidate_.resize(cap, 0);
@@ -441,6 +447,7 @@ void Planner::note_candidate(std::uint32_t wi) {
   const Work& w = work_[wi];
   if (w.critical) return;
   if (w.fit.id == kNoEntry) {
+    unbaked_.push_back(wi);
     push_options(wi, 0.0f, options_);
     return;
   }
@@ -454,6 +461,53 @@ void Planner::note_candidate(std::uint32_t wi) {
   const Work& other = work_[entry_candidate_[idx]];
   if ((1.0f - w.fit.quality) * w.tau > (1.0f - other.fit.quality) * other.tau)
     entry_candidate_[idx] = wi;
+}
+
+// What a bake for `w` at `lod` saves besides its own draw. The objects of its model with no
+// impostor that view it from within k_dir can use the new impostor, and rematch() gives it to
+// them this frame: they are drawn as quads instead of true at their coarsest LOD. Notes them,
+// with the quality the new impostor will give them, in serving_ for mark_served(). Scans at
+// most `scan_left` objects in all, then saves nothing more (a frame of very many objects with
+// no impostor is then planned as if each needed its own bake).
+float Planner::served_by(const Work& w, int lod, std::size_t& scan_left) {
+  serving_.clear();
+  if (unbaked_.size() > scan_left) return 0.0f;
+  scan_left -= unbaked_.size();
+  const float k_rad = glm::radians(cfg_.k_dir_deg);
+  const float lod_q = lod_quality_of(w.o->model, lod);
+  const auto texels = static_cast<float>(cache_.texels_of(cache_.class_for(w.ri_star)));
+  const auto rmax = static_cast<float>(cache_.max_texels());
+  float saved = 0.0f;
+  for (std::size_t i = 0; i < unbaked_.size(); ++i) {
+    const Work& p = work_[unbaked_[i]];
+    if (&p == &w) {  // its own draw is in the option's time; it only leaves the list
+      serving_.push_back({static_cast<std::uint32_t>(i), -1.0f});
+      continue;
+    }
+    if (p.o->model != w.o->model || !(glm::dot(p.vo, w.vo) > cos_k_dir_)) continue;
+    Aspects a;  // as the cache will judge the new impostor for p (Cache::evaluate)
+    a.dir = gamma_dir(p.vo, w.vo, k_rad);
+    a.persp = gamma_persp(p.d, w.d, p.c, cfg_.k_persp);
+    a.lod = gamma_lod(lod_q, p.ri_star, cfg_.k_lod_px);
+    a.res = gamma_res(texels, p.ri_star, rmax);
+    serving_.push_back({static_cast<std::uint32_t>(i), object_quality(cfg_, a)});
+    saved += cost_.true_ms(p.o->model, p.lods - 1) - cost_.quad_ms();
+  }
+  return saved;
+}
+
+// The objects served_by() found are served: they leave unbaked_ (swap-removed from the back, so
+// the indices noted stay valid), as does the baked object itself, and an option of theirs still in
+// the heap is worth only what its bake adds to the served quality (select_gremm() re-evaluates it
+// when it comes up).
+void Planner::mark_served() {
+  for (auto it = serving_.rbegin(); it != serving_.rend(); ++it) {
+    Work& p = work_[unbaked_[it->index]];
+    if (it->quality >= 0.0f) p.served_q = std::max(p.served_q, std::max(it->quality, kMinGain));
+    unbaked_[it->index] = unbaked_.back();
+    unbaked_.pop_back();
+  }
+  serving_.clear();
 }
 
 void Planner::select_gremm(float free_ms, bool all_true) {
@@ -484,14 +538,23 @@ void Planner::select_gremm(float free_ms, bool all_true) {
   const auto min_bakes =
       all_true ? std::size_t{0} : static_cast<std::size_t>(cfg_.min_bakes_per_frame);
   float spent = 0.0f;
+  std::size_t scan_left = kMaxServedScan;
   while (!options_.empty() && chosen_.size() < max_bakes) {
     std::pop_heap(options_.begin(), options_.end(), by_ratio);
     const Option opt = options_.back();
     options_.pop_back();
     Work& w = work_[opt.work];
     if (w.chosen) continue;
+    if (w.served_q > opt.q_old) {  // another bake serves it now: the option is worth less
+      const std::size_t before = options_.size();
+      push_options(opt.work, w.served_q, options_);
+      if (options_.size() > before) std::push_heap(options_.begin(), options_.end(), by_ratio);
+      continue;
+    }
     // All true, a bake saves no draw this frame (the object is drawn true whatever happens).
-    const float time = all_true ? cost_.bake_ms(w.o->model, opt.lod) : opt.time;
+    // Otherwise it also saves the true draws of the objects it will serve (served_by()).
+    const float time =
+        all_true ? cost_.bake_ms(w.o->model, opt.lod) : opt.time - served_by(w, opt.lod, scan_left);
     const bool forced = time > remaining;
     if (forced && chosen_.size() >= min_bakes) break;  // the best no longer fits: stop
     // Forced past the budget only for an object that needs it (the thesis's reason: poor
@@ -501,6 +564,7 @@ void Planner::select_gremm(float free_ms, bool all_true) {
     remaining -= time;
     spent += time;
     w.chosen = true;
+    if (!all_true) mark_served();
   }
   spare_ms_ = std::max(0.0f, free_ms - spent);
 }

@@ -20,6 +20,10 @@
 //   benefit (q_new - q_old)*tau (the LOD aspect by what the LOD loses at the object's size on
 //   screen, quality.hpp) and time phi(model, LOD); greedy by rank/time, rank = (q_new -
 //   q_old)*tau^importance_exponent (0.5; 1 is the thesis's benefit), until the best no longer fits;
+//   a bake also saves the true draws of the objects of its model with no impostor that view it
+//   within k_dir (they get the new impostor this frame), and their own options are then worth
+//   only what they add to that impostor's quality for them (so an empty cache fills in a frame
+//   or two rather than drawing most trees true for many);
 //   at least min_bakes_per_frame bakes even if nothing fits (for options that gain at least
 //   forced_min_gain: objects that need one), and up to min_bake_fraction*budget of bake time while
 //   objects lack an impostor (never starve; that floor is capped by those objects' draw time);
@@ -180,6 +184,8 @@ class Planner {
   void protect_shown(const Work& w, const ObjState* st);
   bool start_helper();  // false if the thread cannot be started (then never tried again)
   void select_gremm(float free_ms, bool all_true);
+  float served_by(const Work& w, int lod, std::size_t& scan_left);
+  void mark_served();
   void select_threshold();
   void select_roundrobin();
   void select_spare_true();
@@ -203,7 +209,7 @@ class Planner {
   ObjState* state_of(std::uint32_t object);
   [[nodiscard]] const ObjState* find_state(std::uint32_t object) const;  // never grows
   ObjState* grow_states(std::uint32_t object);  // state_of's slow path
-  void init_lod_defaults();
+  void init_derived();
 
   Config cfg_;
   CostModel cost_;
@@ -231,6 +237,13 @@ class Planner {
   bool helper_failed_ = false;      // the thread could not be started: the analysis runs alone
   std::vector<Work> work_;
   std::vector<Option> options_;
+  std::vector<std::uint32_t> unbaked_;  // GREMM: work indices of objects with no impostor
+  struct Serving {
+    std::uint32_t index = 0;  // into unbaked_
+    float quality = 0.0f;     // what the new impostor gives that object (< 0: the baked one)
+  };
+  std::vector<Serving> serving_;  // served_by()'s find, ascending by index
+  float cos_k_dir_ = 1.0f;        // cos(k_dir): an impostor is usable within this
   struct Chosen {
     std::uint32_t work = 0;
     int lod = 0;

@@ -253,7 +253,10 @@ TEST(ImpostorPlanner, MinBakeFractionReservesBakeTimeWhenDrawsFillTheFrame) {
     Planner planner(c);
     planner.cost().observe_true(1, 0, k.far_true_ms);
     std::vector<VisibleObject> objs = {tree(0, {3, 0, 0}), tree(1, {-3, 0, 0}), tree(2, {0, 0, 3})};
-    for (uint32_t i = 0; i < 5; ++i) objs.push_back(tree(3 + i, {float(i) * 12.0f - 24.0f, 0, -60}, 1));
+    for (uint32_t i = 0; i < 5; ++i) {
+      objs.push_back(tree(3 + i, {float(i) * 12.0f - 24.0f, 0, -60}, 1));
+      objs.back().yaw_deg = 72.0f * float(i);  // seen from 72 degrees apart: no impostor serves two
+    }
     const FramePlan& p = planner.plan(input(camera_at({0, 0, 0}), objs, 20.0f), dev);
     EXPECT_EQ(p.critical, 3u);
     EXPECT_LT(p.free_ms, 0.0f);
@@ -261,6 +264,46 @@ TEST(ImpostorPlanner, MinBakeFractionReservesBakeTimeWhenDrawsFillTheFrame) {
     ASSERT_EQ(p.bakes.size(), k.bakes)
         << "fraction " << k.fraction << ", far trees " << k.far_true_ms << " ms";
     for (const BakeItem& b : p.bakes) EXPECT_EQ(b.forced, k.forced);
+  }
+}
+
+TEST(ImpostorPlanner, ABakeServesTheTreesBesideItThisFrame) {
+  // MinBakeFraction's frame, with eight far trees of model 1 (no impostor yet) 60 m ahead, 1 m
+  // apart: within 4 degrees of each other, so one impostor is usable for all of them.
+  // - Seen from 45 degrees apart (yaws), none can serve another: the 6 ms floor (0.3 x 20,
+  //   below their 8 ms of drawing) pays for 5 bakes at 2 - 0.998 ms net, and 3 trees are drawn
+  //   true for want of an impostor.
+  // - Seen alike, the first bake also saves the other seven trees' true draws (7 x 0.998 ms):
+  //   it nets 1.002 - 6.986 = -5.984 ms, which leaves 11.984 ms. The others now gain only
+  //   what their own impostor adds to the shared one's quality, and save no draw: 2 ms each,
+  //   so 5 more fit (1.984 ms left). 6 bakes, and every tree is drawn as an impostor.
+  for (bool shared : {false, true}) {
+    Config c = quiet_config();
+    c.initial_true_ms = 10.0f;
+    c.initial_bake_ms = 2.0f;
+    c.min_bake_fraction = 0.3f;
+    RecordingDevice dev;
+    Planner planner(c);
+    planner.cost().observe_true(1, 0, 1.0f);
+    std::vector<VisibleObject> objs = {tree(0, {3, 0, 0}), tree(1, {-3, 0, 0}), tree(2, {0, 0, 3})};
+    for (uint32_t i = 0; i < 8; ++i) {
+      objs.push_back(tree(3 + i, {float(i) - 3.5f, 0, -60}, 1));
+      if (!shared) objs.back().yaw_deg = 45.0f * float(i);
+    }
+    const FramePlan& p = planner.plan(input(camera_at({0, 0, 0}), objs, 20.0f), dev);
+    EXPECT_EQ(p.critical, 3u);
+    EXPECT_NEAR(p.unbaked_draw_ms, 8.0f, 1e-4f);
+    if (!shared) {
+      EXPECT_EQ(p.bakes.size(), 5u);
+      EXPECT_EQ(p.fallbacks, 3u);
+      continue;
+    }
+    EXPECT_EQ(p.bakes.size(), 6u);
+    EXPECT_EQ(p.fallbacks, 0u);
+    for (std::size_t i = 3; i < p.draws.size(); ++i) {
+      EXPECT_EQ(p.draws[i].current.kind, Kind::impostor) << "tree " << i;
+      EXPECT_GT(p.draws[i].quality, 0.8f) << "tree " << i;  // 4 degrees off at worst
+    }
   }
 }
 
@@ -285,8 +328,8 @@ TEST(ImpostorPlanner, CoarseLodsAreBakedForFarTreesNotNearOnes) {
     planner.cost().observe_bake(0, 0, 1.2f);
     planner.cost().observe_bake(0, 1, 1.0f);
     planner.cost().observe_bake(0, 2, 0.9f);
-    const std::vector<VisibleObject> objs = {tree(0, {0, 0, -12}, 0, 3),
-                                             tree(1, {4, 0, -80}, 0, 3)};
+    std::vector<VisibleObject> objs = {tree(0, {0, 0, -12}, 0, 3), tree(1, {4, 0, -80}, 0, 3)};
+    objs[1].yaw_deg = 90.0f;  // so the near tree's impostor cannot serve it
     const FramePlan& p = planner.plan(input(camera_at({0, 0, 0}), objs, 50.0f), dev);
     ASSERT_EQ(p.bakes.size(), 2u) << "k " << k;
     for (const BakeItem& b : p.bakes) {
