@@ -252,8 +252,11 @@ Fit Cache::best_fit(const FitQuery& q, LookupTally& tally) const {
 
 float Cache::quality_of(EntryId id, const FitQuery& q) const {
   const Slot* s = slot_of(id);
-  if (!s || s->e.model != q.model) return 0.0f;
-  return evaluate(s->e, q, prepare(q), 0.0f);
+  return s ? quality_of(s->e, q) : 0.0f;
+}
+
+float Cache::quality_of(const CacheEntry& e, const FitQuery& q) const {
+  return e.model == q.model ? evaluate(e, q, prepare(q), 0.0f) : 0.0f;
 }
 
 Cache::ModelIndex& Cache::model_index(std::uint32_t model) {

@@ -111,6 +111,8 @@ class Cache {
   [[nodiscard]] Fit best_fit(const FitQuery& q, LookupTally& tally) const;  // ... into `tally`
   void add_lookups(const LookupTally& t) const;                             // a tally into stats()
   [[nodiscard]] float quality_of(EntryId id, const FitQuery& q) const;  // 0 if id is invalid
+  // ... of an entry as given (one not baked yet), judged as best_fit() judges those it holds
+  [[nodiscard]] float quality_of(const CacheEntry& e, const FitQuery& q) const;
   [[nodiscard]] bool valid(EntryId id) const;
   [[nodiscard]] const CacheEntry* get(EntryId id) const;  // nullptr if invalid
 

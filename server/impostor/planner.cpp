@@ -156,7 +156,7 @@ class Planner::Helper {
 
 Planner::Planner(const Config& cfg, Cache& shared)
     : cfg_(cfg.resolved()), cost_(cfg_), cache_(shared) {
-  init_derived();
+  init_lod_defaults();
 }
 
 Planner::Planner(const Config& cfg)
@@ -164,11 +164,10 @@ Planner::Planner(const Config& cfg)
       cost_(cfg_),
       own_cache_(std::make_unique<Cache>(cfg_)),
       cache_(*own_cache_) {
-  init_derived();
+  init_lod_defaults();
 }
 
-void Planner::init_derived() {
-  cos_k_dir_ = std::cos(glm::radians(cfg_.k_dir_deg));
+void Planner::init_lod_defaults() {
   for (int lod = 0; lod < CostModel::kMaxLods; ++lod) {
     default_lod_quality_[static_cast<std::size_t>(lod)] = lod_quality(lod, cfg_.lod_quality_step);
   }
@@ -473,10 +472,14 @@ float Planner::served_by(const Work& w, int lod, std::size_t& scan_left) {
   serving_.clear();
   if (unbaked_.size() > scan_left) return 0.0f;
   scan_left -= unbaked_.size();
-  const float k_rad = glm::radians(cfg_.k_dir_deg);
-  const float lod_q = lod_quality_of(w.o->model, lod);
-  const auto texels = static_cast<float>(cache_.texels_of(cache_.class_for(w.ri_star)));
-  const auto rmax = static_cast<float>(cache_.max_texels());
+  CacheEntry e;  // the impostor the bake will insert (execute_bakes())
+  e.model = w.o->model;
+  e.dir_model = w.vo;
+  e.distance = w.d;
+  e.lod = lod;
+  e.lod_quality = lod_quality_of(w.o->model, lod);
+  e.size_class = cache_.class_for(w.ri_star);
+  e.texels = cache_.texels_of(e.size_class);
   float saved = 0.0f;
   for (std::size_t i = 0; i < unbaked_.size(); ++i) {
     const Work& p = work_[unbaked_[i]];
@@ -484,13 +487,10 @@ float Planner::served_by(const Work& w, int lod, std::size_t& scan_left) {
       serving_.push_back({static_cast<std::uint32_t>(i), -1.0f});
       continue;
     }
-    if (p.o->model != w.o->model || !(glm::dot(p.vo, w.vo) > cos_k_dir_)) continue;
-    Aspects a;  // as the cache will judge the new impostor for p (Cache::evaluate)
-    a.dir = gamma_dir(p.vo, w.vo, k_rad);
-    a.persp = gamma_persp(p.d, w.d, p.c, cfg_.k_persp);
-    a.lod = gamma_lod(lod_q, p.ri_star, cfg_.k_lod_px);
-    a.res = gamma_res(texels, p.ri_star, rmax);
-    serving_.push_back({static_cast<std::uint32_t>(i), object_quality(cfg_, a)});
+    if (p.o->model != e.model) continue;
+    const float q = cache_.quality_of(e, query_of(p));  // 0: outside k_dir, unusable for p
+    if (!(q > 0.0f)) continue;
+    serving_.push_back({static_cast<std::uint32_t>(i), q});
     saved += cost_.true_ms(p.o->model, p.lods - 1) - cost_.quad_ms();
   }
   return saved;
@@ -503,7 +503,7 @@ float Planner::served_by(const Work& w, int lod, std::size_t& scan_left) {
 void Planner::mark_served() {
   for (auto it = serving_.rbegin(); it != serving_.rend(); ++it) {
     Work& p = work_[unbaked_[it->index]];
-    if (it->quality >= 0.0f) p.served_q = std::max(p.served_q, std::max(it->quality, kMinGain));
+    if (it->quality > 0.0f) p.served_q = std::max(p.served_q, it->quality);
     unbaked_[it->index] = unbaked_.back();
     unbaked_.pop_back();
   }

@@ -209,7 +209,7 @@ class Planner {
   ObjState* state_of(std::uint32_t object);
   [[nodiscard]] const ObjState* find_state(std::uint32_t object) const;  // never grows
   ObjState* grow_states(std::uint32_t object);  // state_of's slow path
-  void init_derived();
+  void init_lod_defaults();
 
   Config cfg_;
   CostModel cost_;
@@ -243,7 +243,6 @@ class Planner {
     float quality = 0.0f;     // what the new impostor gives that object (< 0: the baked one)
   };
   std::vector<Serving> serving_;  // served_by()'s find, ascending by index
-  float cos_k_dir_ = 1.0f;        // cos(k_dir): an impostor is usable within this
   struct Chosen {
     std::uint32_t work = 0;
     int lod = 0;
