@@ -52,7 +52,8 @@ Drives a camera path over the scene offscreen (headless EGL) and writes a JSON r
   --frame-log FILE.csv    one CSV row per frame: time, plan/bake/draw parts, bakes, trees,
                           the plan's budget, carry and estimates, its fallbacks, forced
                           bakes, cross-fades, stale impostors (shown at the failure
-                          angle or past it), whether it was drawn all true, and the PSNR
+                          angle or past it), whether it was drawn all true, the scene
+                          quality's worst object and weighted mean, and the PSNR
                           of the frames compared (for finding slow or wrong frames; the
                           measured parts are exact only where timed=1)
   --gl auto|device|surfaceless   EGL platform (default auto)
@@ -178,7 +179,7 @@ int run(const Options& o) {
         << "frame,t_s,frame_ms,timed,plan_ms,bake_ms,bakes,true_ms,quads_ms,draw_ms,"
            "critical,true_trees,impostors,scene_quality,triangles,budget_ms,carry_in_ms,"
            "free_ms,est_draw_ms,est_bake_ms,planned_ms,spare_true,fallbacks,forced_bakes,fades,"
-           "fades_from_true,stale,all_true,psnr_db\n";
+           "fades_from_true,stale,all_true,quality_min,quality_mean,psnr_db\n";
   }
 
   gl::ContextOptions copts;
@@ -295,8 +296,13 @@ int run(const Options& o) {
           o.mode == engine::Mode::Impostor ? view.planner().last_plan() : kNoPlan;
       // Cross-fades in progress: both representations are drawn, a true one at its full cost.
       // Stale: impostors shown at or past the failure angle (a failure once it lasts a frame).
+      // The scene quality's parts (eq 5.7): its worst object and the importance-weighted mean.
       unsigned fades = 0, fades_from_true = 0, stale = 0;
+      double q_min = p.draws.empty() ? 1.0 : 2.0, q_weighted = 0.0, q_weights = 0.0;
       for (const impostor::DrawItem& d : p.draws) {
+        q_min = std::min(q_min, double(d.quality));
+        q_weighted += double(d.quality) * double(d.importance);
+        q_weights += double(d.importance);
         if (d.current.kind == impostor::Kind::impostor &&
             glm::dot(d.view_dir_model, d.render_dir_model) <= fail_cos)
           ++stale;
@@ -307,13 +313,14 @@ int run(const Options& o) {
       char row[448];
       std::snprintf(row, sizeof row,
                     "%lld,%.4f,%.3f,%d,%.3f,%.3f,%u,%.3f,%.3f,%.3f,%u,%u,%u,%.4f,%zu,"
-                    "%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%u,%u,%u,%u,%u,%u,%d,",
+                    "%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%u,%u,%u,%u,%u,%u,%d,%.4f,%.4f,",
                     frames - 1, t_s, last_frame_ms, s.timed ? 1 : 0, s.plan_ms, s.bake_ms, s.bakes,
                     s.true_ms, s.quads_ms, s.draw_ms, s.critical, s.true_draws, s.impostors,
                     double(s.scene_quality), s.triangles, double(p.budget_ms),
                     double(p.carry_in_ms), double(p.free_ms), double(p.est_draw_ms),
                     double(p.est_bake_ms), double(p.planned_ms), p.spare_true, p.fallbacks,
-                    p.forced_bakes, fades, fades_from_true, stale, p.all_true ? 1 : 0);
+                    p.forced_bakes, fades, fades_from_true, stale, p.all_true ? 1 : 0, q_min,
+                    q_weights > 1e-12 ? q_weighted / q_weights : 1.0);
       frame_log << row;
       if (std::isfinite(frame_psnr)) frame_log << frame_psnr;
       frame_log << '\n';

@@ -84,25 +84,30 @@ TEST(BenchCli, ShortImpostorRunWritesTheWholeReport) {
                      "--duration 2 --width 96 --height 64 --reference-every 5 --quiet --report " +
                      report.string() + " --frame-log " + log.string());
   ASSERT_EQ(r.code, 0) << r.output;
-  {  // one row per frame, numbered, each with the header's 29 columns and a positive time;
+  {  // one row per frame, numbered, each with the header's 31 columns and a positive time;
      // the last, the PSNR, filled on the frames compared (every 5th) and only there
     std::ifstream lf(log);
     std::string line;
     ASSERT_TRUE(std::getline(lf, line));
     EXPECT_EQ(line.rfind("frame,t_s,frame_ms,timed,", 0), 0u) << line;
-    EXPECT_EQ(std::count(line.begin(), line.end(), ','), 28) << line;
+    EXPECT_EQ(std::count(line.begin(), line.end(), ','), 30) << line;
     EXPECT_EQ(line.substr(line.rfind(',') + 1), "psnr_db");
     int rows = 0, bakes = 0;
     while (std::getline(lf, line)) {
       const std::vector<std::string> cols = csv_fields(line);
-      ASSERT_EQ(cols.size(), 29u) << line;
+      ASSERT_EQ(cols.size(), 31u) << line;
       if (rows % 5 == 0) {
-        ASSERT_FALSE(cols[28].empty()) << line;
-        EXPECT_GT(std::stod(cols[28]), 5.0) << line;
-        EXPECT_LE(std::stod(cols[28]), 99.0) << line;
+        ASSERT_FALSE(cols[30].empty()) << line;
+        EXPECT_GT(std::stod(cols[30]), 5.0) << line;
+        EXPECT_LE(std::stod(cols[30]), 99.0) << line;
       } else {
-        EXPECT_TRUE(cols[28].empty()) << line;
+        EXPECT_TRUE(cols[30].empty()) << line;
       }
+      // The scene quality's parts: its worst tree, at most the weighted mean, at most 1.
+      const double q_min = std::stod(cols[28]), q_mean = std::stod(cols[29]);
+      EXPECT_GT(q_min, 0.0) << line;
+      EXPECT_LE(q_min, q_mean + 1e-4) << line;
+      EXPECT_LE(q_mean, 1.0) << line;
       EXPECT_EQ(std::stoi(cols[0]), rows);
       EXPECT_NEAR(std::stod(cols[1]), 0.1 * rows, 1e-6) << "--fixed-dt 0.1";
       EXPECT_GT(std::stod(cols[2]), 0.0);
@@ -245,7 +250,7 @@ TEST(BenchCli, ALooseBudgetDrawsTheWholeViewTrueAndExact) {
   int rows = 0, first_impostors = -1;
   while (std::getline(lf, line)) {
     const std::vector<std::string> cols = csv_fields(line);
-    ASSERT_GE(cols.size(), 28u) << line;
+    ASSERT_GE(cols.size(), 30u) << line;
     const int impostors = std::stoi(cols[12]), all_true = std::stoi(cols[27]);
     if (rows == 0) {
       first_impostors = impostors;
@@ -254,9 +259,10 @@ TEST(BenchCli, ALooseBudgetDrawsTheWholeViewTrueAndExact) {
     } else {
       EXPECT_EQ(all_true, 1) << line;
       EXPECT_EQ(impostors, 0) << line;
+      EXPECT_DOUBLE_EQ(std::stod(cols[28]), 1.0) << "every tree true at LOD 0: " << line;
       if (rows % 5 == 0) {
-        ASSERT_EQ(cols.size(), 29u) << line;
-        EXPECT_DOUBLE_EQ(std::stod(cols[28]), 99.0) << "pixel for pixel: " << line;
+        ASSERT_EQ(cols.size(), 31u) << line;
+        EXPECT_DOUBLE_EQ(std::stod(cols[30]), 99.0) << "pixel for pixel: " << line;
       }
     }
     ++rows;
