@@ -64,6 +64,7 @@ const std::vector<Field>& fields() {
       {"min_largest", &Config::min_largest, 16.0, true, 0.0, 1 << 22},
       {"index_bin_deg", &Config::index_bin_deg, 0.0, false, 1.0, 90.0},
       {"importance_exponent", &Config::importance_exponent, 0.5, false, 0.01, 4.0},
+      {"worst_weight", &Config::worst_weight, 1.0, true, 0.0, 100.0},
       {"carry_max_fraction", &Config::carry_max_fraction, 0.5, true, 0.0, 100.0},
       {"debt_max_fraction", &Config::debt_max_fraction, 2.0, true, 0.0, 100.0},
       {"min_bakes_per_frame", &Config::min_bakes_per_frame, 1.0, true, 0.0, 1024.0},

@@ -95,6 +95,13 @@ struct Config {
   // were left stale while near ones were re-baked every frame (docs/results.md, 21st run).
   // BakeItem::benefit stays the thesis's                                        (default 0.5)
   float importance_exponent = 0;
+  // ... and counts the scene quality's worst objects (its cmin term), which the thesis's
+  // benefit leaves out: an option's weight gains worst_weight x (the sum of every object's
+  // weight) x its object's share of a soft minimum of the qualities, exp(-50 (q - q_min)) over
+  // their sum; and each impostor in use also offers its lowest-quality user as a candidate.
+  // Far trees were left at 0.8 and lower, where threshold 0.1 keeps every tree above 0.9
+  // (docs/results.md, 23rd run) [off: the thesis's rank, one candidate per impostor] (default 1)
+  float worst_weight = 0;
   float carry_max_fraction = 0;  // carried time bounded by this * frame budget [off] (default 0.5)
   // Time owed by frames that ran over their allotment (measured, see FrameInput::last_frame_ms)
   // is carried up to this * budget, so the mean frame time meets the budget even when the

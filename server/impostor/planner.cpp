@@ -33,6 +33,10 @@ constexpr float kHysteresis =
 constexpr float kMinGain = 0.002f;  // q_new - q_old below this is rounding, not an improvement
 // served_by() looks at this many objects without an impostor per frame, at most (a few ms)
 constexpr std::size_t kMaxServedScan = std::size_t{1} << 18;
+// The worst-object term of the rank (Config::worst_weight): the soft minimum's sharpness, and
+// the gap past which an object's share is below e^-20 and left out.
+constexpr float kWorstSharpness = 50.0f;
+constexpr float kWorstGap = 20.0f / kWorstSharpness;
 
 bool finite3(glm::vec3 v) {
   return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
@@ -414,8 +418,7 @@ void Planner::push_options(std::uint32_t wi, float q_old, std::vector<Option>& o
   Option best;
   bool any = false;
   const float res = fresh_res(w);
-  const float e = cfg_.importance_exponent;  // the rank's weight (a square root by default)
-  const float weight = e == 1.0f ? w.tau : e == 0.5f ? std::sqrt(w.tau) : std::pow(w.tau, e);
+  const float weight = option_weight(w, q_old);
   for (int lod = 0; lod < w.lods; ++lod) {
     const float q_new = new_quality(w, lod, res);
     const float gain = q_new - q_old, benefit = gain * w.tau;
@@ -429,6 +432,44 @@ void Planner::push_options(std::uint32_t wi, float q_old, std::vector<Option>& o
   if (any) options.push_back(best);
 }
 
+float Planner::option_weight(const Work& w, float q_old) const {
+  const float e = cfg_.importance_exponent;  // the rank's weight (a square root by default)
+  float weight = e == 1.0f ? w.tau : e == 0.5f ? std::sqrt(w.tau) : std::pow(w.tau, e);
+  if (min_scale_ > 0.0f && q_old - min_q_ < kWorstGap)
+    weight += min_scale_ * std::exp(-kWorstSharpness * (q_old - min_q_));
+  return weight;
+}
+
+// The rank's worst-object term (Config::worst_weight), set up once a frame before the greedy:
+// the lowest quality of a non-critical object (0 while one has no impostor), and the scale that
+// gives each option's weight worst_weight x (the sum of the weights) x its soft-min share. The
+// options pushed while analysing are re-ranked with it.
+void Planner::weigh_worst() {
+  min_scale_ = 0.0f;
+  if (!(cfg_.worst_weight > 0.0f)) return;
+  const float e = cfg_.importance_exponent;
+  float qmin = 2.0f;
+  double t = 0.0;
+  for (const Work& w : work_) {
+    if (w.critical) continue;
+    qmin = std::min(qmin, w.fit.id == kNoEntry ? 0.0f : w.fit.quality);
+    t += static_cast<double>(e == 0.5f ? std::sqrt(w.tau) : std::pow(w.tau, e));
+  }
+  if (qmin > 1.0f) return;  // every object is critical
+  double z = 0.0;
+  for (const Work& w : work_) {
+    if (w.critical) continue;
+    const float gap = (w.fit.id == kNoEntry ? 0.0f : w.fit.quality) - qmin;
+    if (gap < kWorstGap) z += std::exp(static_cast<double>(-kWorstSharpness * gap));
+  }
+  min_q_ = qmin;
+  min_scale_ = static_cast<float>(static_cast<double>(cfg_.worst_weight) * t / std::max(z, 1.0));
+  // The options of objects with no impostor were pushed while analysing, before this.
+  for (Option& o : options_) {
+    o.ratio = (o.q_new - o.q_old) * option_weight(work_[o.work], o.q_old) / std::max(o.time, 1e-6f);
+  }
+}
+
 // GREMM candidates, gathered while analysing (one pass over the objects): per impostor in use
 // the object with the largest (1-q)*tau, and every object without an impostor (q_old = 0).
 void Planner::begin_candidates() {
@@ -438,6 +479,7 @@ void Planner::begin_candidates() {
   const std::size_t cap = cache_.index_capacity();
   if (entry_candidate_.size() < cap) {
     entry_candidate_.resize(cap, 0);
+    entry_worst_.resize(cap, 0);
     entry_stamp_.resize(cap, 0);
   }
 }
@@ -454,12 +496,14 @@ void Planner::note_candidate(std::uint32_t wi) {
   if (entry_stamp_[idx] != frame_) {
     entry_stamp_[idx] = frame_;
     entry_candidate_[idx] = wi;
+    entry_worst_[idx] = wi;
     used_entries_.push_back(idx);
     return;
   }
   const Work& other = work_[entry_candidate_[idx]];
   if ((1.0f - w.fit.quality) * w.tau > (1.0f - other.fit.quality) * other.tau)
     entry_candidate_[idx] = wi;
+  if (w.fit.quality < work_[entry_worst_[idx]].fit.quality) entry_worst_[idx] = wi;
 }
 
 // What a bake for `w` at `lod` saves besides its own draw. The objects of its model with no
@@ -511,9 +555,17 @@ void Planner::mark_served() {
 }
 
 void Planner::select_gremm(float free_ms, bool all_true) {
+  weigh_worst();
   for (std::uint32_t idx : used_entries_) {
     const std::uint32_t wi = entry_candidate_[idx];
     push_options(wi, work_[wi].fit.quality, options_);
+  }
+  // The worst-object term also needs the worst users of each impostor as candidates.
+  if (min_scale_ > 0.0f) {
+    for (std::uint32_t idx : used_entries_) {
+      const std::uint32_t wi = entry_worst_[idx];
+      if (wi != entry_candidate_[idx]) push_options(wi, work_[wi].fit.quality, options_);
+    }
   }
   const auto by_ratio = [](const Option& a, const Option& b) { return a.ratio < b.ratio; };
   // One option per line and at most max_bakes takes: only the best max_bakes can be reached.

@@ -16,10 +16,13 @@
 //   its quality re-evaluated, instead of searching);
 //   free time = budget + carried time - planner overhead (measured with steady_clock) -
 //   estimated draw time; candidates = per impostor in use the object with the largest
-//   (1-q)*tau, plus every object with no impostor (q_old = 0); one option per LOD with
+//   (1-q)*tau and (Config::worst_weight) its lowest-quality user, plus every object with no
+//   impostor (q_old = 0); one option per LOD with
 //   benefit (q_new - q_old)*tau (the LOD aspect by what the LOD loses at the object's size on
 //   screen, quality.hpp) and time phi(model, LOD); greedy by rank/time, rank = (q_new -
-//   q_old)*tau^importance_exponent (0.5; 1 is the thesis's benefit), until the best no longer fits;
+//   q_old)*(tau^importance_exponent (0.5; 1 is the thesis's benefit) + worst_weight * the sum of
+//   those weights * the object's share of a soft minimum of the qualities, so the scene
+//   quality's worst-object term counts too), until the best no longer fits;
 //   a bake also saves the true draws of the objects of its model with no impostor that view it
 //   within k_dir (they get the new impostor this frame), and their own options are then worth
 //   only what they add to that impostor's quality for them (so an empty cache fills in a frame
@@ -194,6 +197,8 @@ class Planner {
   bool true_option(std::uint32_t wi, float q_cur, float cur_ms, int below_lod, float keep,
                    Option& out) const;
   void push_options(std::uint32_t wi, float q_old, std::vector<Option>& options) const;
+  [[nodiscard]] float option_weight(const Work& w, float q_old) const;
+  void weigh_worst();
   float new_quality(const Work& w, int lod) const;
   float new_quality(const Work& w, int lod, float res) const;
   float fresh_res(const Work& w) const;
@@ -226,6 +231,8 @@ class Planner {
   float last_carry_in_ = 0.0f;
   float last_carry_out_ = 0.0f;
   float tail_ema_ms_ = 0.0f;
+  float min_scale_ = 0.0f;  // weigh_worst(): the worst-object term's scale (0 = off) ...
+  float min_q_ = 0.0f;      // ... and the lowest quality of a non-critical object
   float spare_ms_ = 0.0f;   // free time the greedy left unspent this frame
   bool last_all_true_ = false;  // the previous frame was all true (select_all_true's hysteresis)
   float device_ms_ = 0.0f;  // time spent in the device's calls this frame (not overhead)
@@ -253,6 +260,7 @@ class Planner {
   };
   std::vector<Chosen> chosen_;
   std::vector<std::uint32_t> entry_candidate_;  // per cache index: work index + 1 (0 = none)
+  std::vector<std::uint32_t> entry_worst_;      // per cache index: its lowest-quality user
   std::vector<std::uint64_t> entry_stamp_;
   std::vector<EntryId> entry_replacement_;        // per cache index: new entry baked for it
   std::vector<std::uint64_t> replacement_stamp_;  // ... valid when == frame_

@@ -28,6 +28,7 @@ TEST(ImpostorConfig, ZeroMeansDefault) {
   EXPECT_FLOAT_EQ(r.spare_true_keep, 1.5f);
   EXPECT_FLOAT_EQ(r.all_true_fraction, 0.9f);
   EXPECT_FLOAT_EQ(r.importance_exponent, 0.5f);
+  EXPECT_FLOAT_EQ(r.worst_weight, 1.0f);
   EXPECT_EQ(r.planner_threads, 2);
   EXPECT_FLOAT_EQ(r.carry_max_fraction, 0.5f);
   EXPECT_FLOAT_EQ(r.debt_max_fraction, 2.0f);
@@ -90,6 +91,10 @@ TEST(ImpostorConfig, NegativeSwitchesOffOnlyWhereAllowed) {
   EXPECT_FLOAT_EQ(rank.resolved().importance_exponent, 0.5f);
   rank.importance_exponent = 100.0f;
   EXPECT_FLOAT_EQ(rank.resolved().importance_exponent, 4.0f);
+  rank.worst_weight = -1.0f;  // [off]: the thesis's rank and candidates
+  EXPECT_FLOAT_EQ(rank.resolved().worst_weight, 0.0f);
+  rank.worst_weight = 1e6f;
+  EXPECT_FLOAT_EQ(rank.resolved().worst_weight, 100.0f);
   Config debt;
   debt.debt_max_fraction = -1.0f;  // [off]: debt bounded like the savings
   EXPECT_FLOAT_EQ(debt.resolved().debt_max_fraction, 0.0f);

@@ -879,31 +879,100 @@ TEST(ImpostorPlanner, SpareTimeDrawsTheTreesThatGainMostTrue) {
   EXPECT_LE(all.plan.planned_ms, all.plan.budget_ms + 1e-4f);
 }
 
+// Bakes cost 1 ms and are made only as the budget allows: no floor, no forced bake, no carry.
+void one_ms_bakes_in_budget(Config& c) {
+  c.initial_bake_ms = 1.0f;
+  c.min_bakes_per_frame = -1;
+  c.min_bake_fraction = -1.0f;
+  c.carry_max_fraction = -1.0f;
+  c.debt_max_fraction = -1.0f;
+}
+
+// Two trees of two models, both baked in frame 1; the camera then moves 2.5 m sideways and
+// one 1 ms bake fits. Returns the tree re-baked and the bake's benefit (object 99: none).
+struct Rebake {
+  std::uint32_t object = 99;
+  float benefit = 0.0f;
+};
+Rebake rebake_one_of_two(Config c) {
+  one_ms_bakes_in_budget(c);
+  RecordingDevice dev;
+  Planner planner(c);
+  const std::vector<VisibleObject> objs{tree(0, {0.0f, 0.0f, -22.0f}, 0),
+                                        tree(1, {9.0f, 0.0f, -14.0f}, 1)};
+  EXPECT_EQ(planner.plan(input(camera_at({0, 0, 0}), objs, 100.0f), dev).bakes.size(), 2u);
+  const FramePlan& p = planner.plan(input(camera_at({2.5f, 0, 0}), objs, 1.5f, 16.0), dev);
+  EXPECT_EQ(p.bakes.size(), 1u);
+  if (p.bakes.size() != 1u) return {};
+  return {p.bakes[0].request.object, p.bakes[0].benefit};
+}
+
 TEST(ImpostorPlanner, ImportanceExponentWeighsTheGainAgainstImportance) {
-  // Two trees of two models, both baked in frame 1; the camera then moves 2.5 m sideways.
-  // Tree 0, central and 22 m off: importance 0.226, its impostor at quality 0.890 (gain 0.110).
-  // Tree 1, off to the side: importance 0.124, at 0.823 (gain 0.177). One bake (1 ms) fits.
+  // rebake_one_of_two(). Tree 0, central and 22 m off: importance 0.226, its impostor at
+  // quality 0.890 (gain 0.110). Tree 1, off to the side: importance 0.124, at 0.823 (gain
+  // 0.177). One bake (1 ms) fits.
   // The thesis's rank (exponent 1): 0.226 * 0.110 = 0.025 > 0.124 * 0.177 = 0.022, tree 0.
   // The default square root: 0.475 * 0.110 = 0.052 < 0.352 * 0.177 = 0.062, tree 1.
+  // (The worst-object term is off: TheWorstTreeWeighsInTheRank has it.)
   for (const float e : {1.0f, 0.0f}) {  // 0: the default, 0.5
     Config c = quiet_config();
     c.importance_exponent = e;
-    c.initial_bake_ms = 1.0f;
-    c.min_bakes_per_frame = -1;
-    c.min_bake_fraction = -1.0f;
-    c.carry_max_fraction = -1.0f;
-    c.debt_max_fraction = -1.0f;
+    c.worst_weight = -1.0f;
+    const Rebake r = rebake_one_of_two(c);
+    EXPECT_EQ(r.object, e == 1.0f ? 0u : 1u) << "exponent " << e;
+    // The benefit reported is the thesis's, importance x gain, whatever the rank.
+    EXPECT_NEAR(r.benefit, e == 1.0f ? 0.226f * 0.110f : 0.124f * 0.177f, 0.002f);
+  }
+}
+
+TEST(ImpostorPlanner, TheWorstTreeWeighsInTheRank) {
+  // The two trees of ImportanceExponentWeighsTheGainAgainstImportance, with the thesis's rank
+  // (exponent 1), which alone picks tree 0 (0.226 * 0.110 = 0.025 > 0.124 * 0.177 = 0.022).
+  // Tree 1 is the worst (0.823 against 0.890). Weights: T = 0.226 + 0.124 = 0.350; soft-min
+  // shares 1 / (1 + e^(-50 * 0.067)) = 0.966 for tree 1 and 0.034 for tree 0. With the
+  // default worst_weight 1: tree 0 0.110 * (0.226 + 0.350 * 0.034) = 0.026, tree 1
+  // 0.177 * (0.124 + 0.350 * 0.966) = 0.082: tree 1. Off: tree 0.
+  for (const float worst : {0.0f, -1.0f}) {  // 0: the default, 1
+    Config c = quiet_config();
+    c.importance_exponent = 1.0f;
+    c.worst_weight = worst;
+    EXPECT_EQ(rebake_one_of_two(c).object, worst == 0.0f ? 1u : 0u) << "worst_weight " << worst;
+  }
+}
+
+TEST(ImpostorPlanner, AnImpostorsWorstUserIsACandidateToo) {
+  // Two trees of one model share one impostor (tree 1's yaw turns its view onto tree 0's).
+  // The camera then moves 3 m sideways. Tree 0, central, 20 m off: importance 0.217, quality
+  // 0.855; tree 1, small, far and to the side: 0.115 and 0.799, the worst. A fresh impostor
+  // gives either 1. (1 - q) * tau: 0.031 against 0.023, so tree 0 is the impostor's one
+  // candidate in the thesis's rule, and with worst_weight off it is baked, benefit 0.031.
+  // With the default worst_weight 1 the worst user is offered too: sqrt(tau) 0.465 and 0.340,
+  // T = 0.805, soft-min shares 0.059 and 0.941 (a gap of 0.055: e^-2.77 = 0.063); ranks
+  // 0.145 * (0.465 + 0.805 * 0.059) = 0.074 against 0.201 * (0.340 + 0.805 * 0.941) = 0.220
+  // per ms: tree 1 is baked, benefit 0.115 * 0.201 = 0.023.
+  for (const float worst : {0.0f, -1.0f}) {
+    Config c = quiet_config();
+    c.worst_weight = worst;
+    one_ms_bakes_in_budget(c);
     RecordingDevice dev;
     Planner planner(c);
-    const std::vector<VisibleObject> objs{tree(0, {0.0f, 0.0f, -22.0f}, 0),
-                                          tree(1, {9.0f, 0.0f, -14.0f}, 1)};
-    ASSERT_EQ(planner.plan(input(camera_at({0, 0, 0}), objs, 100.0f), dev).bakes.size(), 2u);
-    const FramePlan& p = planner.plan(input(camera_at({2.5f, 0, 0}), objs, 1.5f, 16.0), dev);
-    ASSERT_EQ(p.bakes.size(), 1u) << "exponent " << e;
-    EXPECT_EQ(p.bakes[0].request.object, e == 1.0f ? 0u : 1u) << "exponent " << e;
-    // The benefit reported is the thesis's, importance x gain, whatever the rank.
-    const float tau = p.draws[p.bakes[0].request.object].importance;
-    EXPECT_NEAR(p.bakes[0].benefit, tau * (e == 1.0f ? 0.110f : 0.177f), 0.002f);
+    std::vector<VisibleObject> objs{tree(0, {0.0f, 0.0f, -20.0f}, 0),
+                                    tree(1, {40.0f, 0.0f, -100.0f}, 0)};
+    objs[1].radius = 0.5f;
+    objs[1].height = 2.0f;
+    objs[1].yaw_deg = -31.8f;
+    const FramePlan& p1 = planner.plan(input(camera_at({0, 0, 0}), objs, 1.5f), dev);
+    ASSERT_EQ(p1.bakes.size(), 1u);
+    ASSERT_EQ(p1.draws[0].current.kind, Kind::impostor);
+    ASSERT_EQ(p1.draws[1].current.kind, Kind::impostor);
+    ASSERT_EQ(p1.draws[0].current.entry, p1.draws[1].current.entry) << "one shared impostor";
+    const FramePlan& p = planner.plan(input(camera_at({3.0f, 0, 0}), objs, 1.5f, 16.0), dev);
+    ASSERT_EQ(p.bakes.size(), 1u) << "worst_weight " << worst;
+    EXPECT_NEAR(p.draws[0].importance, 0.217f, 0.001f);
+    EXPECT_NEAR(p.draws[1].importance, 0.115f, 0.001f);
+    const bool on = worst == 0.0f;
+    EXPECT_EQ(p.bakes[0].request.object, on ? 1u : 0u) << "worst_weight " << worst;
+    EXPECT_NEAR(p.bakes[0].benefit, on ? 0.023f : 0.031f, 0.001f) << "worst_weight " << worst;
   }
 }
 
