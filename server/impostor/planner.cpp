@@ -432,9 +432,13 @@ void Planner::push_options(std::uint32_t wi, float q_old, std::vector<Option>& o
   if (any) options.push_back(best);
 }
 
+float Planner::importance_weight(float tau) const {
+  const float e = cfg_.importance_exponent;  // a square root by default
+  return e == 1.0f ? tau : e == 0.5f ? std::sqrt(tau) : std::pow(tau, e);
+}
+
 float Planner::option_weight(const Work& w, float q_old) const {
-  const float e = cfg_.importance_exponent;  // the rank's weight (a square root by default)
-  float weight = e == 1.0f ? w.tau : e == 0.5f ? std::sqrt(w.tau) : std::pow(w.tau, e);
+  float weight = importance_weight(w.tau);
   if (min_scale_ > 0.0f && q_old - min_q_ < kWorstGap)
     weight += min_scale_ * std::exp(-kWorstSharpness * (q_old - min_q_));
   return weight;
@@ -447,13 +451,12 @@ float Planner::option_weight(const Work& w, float q_old) const {
 void Planner::weigh_worst() {
   min_scale_ = 0.0f;
   if (!(cfg_.worst_weight > 0.0f)) return;
-  const float e = cfg_.importance_exponent;
   float qmin = 2.0f;
   double t = 0.0;
   for (const Work& w : work_) {
     if (w.critical) continue;
     qmin = std::min(qmin, w.fit.id == kNoEntry ? 0.0f : w.fit.quality);
-    t += static_cast<double>(e == 0.5f ? std::sqrt(w.tau) : std::pow(w.tau, e));
+    t += static_cast<double>(importance_weight(w.tau));
   }
   if (qmin > 1.0f) return;  // every object is critical
   double z = 0.0;

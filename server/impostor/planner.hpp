@@ -197,6 +197,7 @@ class Planner {
   bool true_option(std::uint32_t wi, float q_cur, float cur_ms, int below_lod, float keep,
                    Option& out) const;
   void push_options(std::uint32_t wi, float q_old, std::vector<Option>& options) const;
+  [[nodiscard]] float importance_weight(float tau) const;  // tau^importance_exponent
   [[nodiscard]] float option_weight(const Work& w, float q_old) const;
   void weigh_worst();
   float new_quality(const Work& w, int lod) const;
@@ -259,7 +260,8 @@ class Planner {
     bool forced = false;
   };
   std::vector<Chosen> chosen_;
-  std::vector<std::uint32_t> entry_candidate_;  // per cache index: work index + 1 (0 = none)
+  std::vector<std::uint32_t> entry_candidate_;  // per cache index: its candidate's work index
+                                                // (valid when entry_stamp_ == frame_)
   std::vector<std::uint32_t> entry_worst_;      // per cache index: its lowest-quality user
   std::vector<std::uint64_t> entry_stamp_;
   std::vector<EntryId> entry_replacement_;        // per cache index: new entry baked for it
