@@ -296,13 +296,8 @@ int run(const Options& o) {
           o.mode == engine::Mode::Impostor ? view.planner().last_plan() : kNoPlan;
       // Cross-fades in progress: both representations are drawn, a true one at its full cost.
       // Stale: impostors shown at or past the failure angle (a failure once it lasts a frame).
-      // The scene quality's parts (eq 5.7): its worst object and the importance-weighted mean.
       unsigned fades = 0, fades_from_true = 0, stale = 0;
-      double q_min = p.draws.empty() ? 1.0 : 2.0, q_weighted = 0.0, q_weights = 0.0;
       for (const impostor::DrawItem& d : p.draws) {
-        q_min = std::min(q_min, double(d.quality));
-        q_weighted += double(d.quality) * double(d.importance);
-        q_weights += double(d.importance);
         if (d.current.kind == impostor::Kind::impostor &&
             glm::dot(d.view_dir_model, d.render_dir_model) <= fail_cos)
           ++stale;
@@ -319,8 +314,8 @@ int run(const Options& o) {
                     double(s.scene_quality), s.triangles, double(p.budget_ms),
                     double(p.carry_in_ms), double(p.free_ms), double(p.est_draw_ms),
                     double(p.est_bake_ms), double(p.planned_ms), p.spare_true, p.fallbacks,
-                    p.forced_bakes, fades, fades_from_true, stale, p.all_true ? 1 : 0, q_min,
-                    q_weights > 1e-12 ? q_weighted / q_weights : 1.0);
+                    p.forced_bakes, fades, fades_from_true, stale, p.all_true ? 1 : 0,
+                    double(p.quality_min), double(p.quality_mean));
       frame_log << row;
       if (std::isfinite(frame_psnr)) frame_log << frame_psnr;
       frame_log << '\n';

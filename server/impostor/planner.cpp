@@ -444,33 +444,28 @@ float Planner::option_weight(const Work& w, float q_old) const {
   return weight;
 }
 
-// The rank's worst-object term (Config::worst_weight), set up once a frame before the greedy:
-// the lowest quality of a non-critical object (0 while one has no impostor), and the scale that
-// gives each option's weight worst_weight x (the sum of the weights) x its soft-min share. The
-// options pushed while analysing are re-ranked with it.
+// The rank's worst-object term (Config::worst_weight), gathered in the analysis's one pass over
+// the objects: each non-critical object's quality (0 while it has no impostor) and weight. A
+// lower quality rescales the soft minimum's sum to itself; what an object 0.4 past the lowest
+// would add (e^-20) is left out, and so is what such terms shrink to.
+void Planner::note_worst(float q, float tau) {
+  worst_t_ += static_cast<double>(importance_weight(tau));
+  if (q < worst_q_) {
+    worst_z_ = worst_z_ * std::exp(static_cast<double>(-kWorstSharpness * (worst_q_ - q))) + 1.0;
+    worst_q_ = q;
+  } else if (q - worst_q_ < kWorstGap) {
+    worst_z_ += std::exp(static_cast<double>(-kWorstSharpness * (q - worst_q_)));
+  }
+}
+
+// Before the greedy: the scale that gives each option's weight worst_weight x (the sum of the
+// weights) x its soft-min share (0 when off, or when every object is critical).
 void Planner::weigh_worst() {
   min_scale_ = 0.0f;
-  if (!(cfg_.worst_weight > 0.0f)) return;
-  float qmin = 2.0f;
-  double t = 0.0;
-  for (const Work& w : work_) {
-    if (w.critical) continue;
-    qmin = std::min(qmin, w.fit.id == kNoEntry ? 0.0f : w.fit.quality);
-    t += static_cast<double>(importance_weight(w.tau));
-  }
-  if (qmin > 1.0f) return;  // every object is critical
-  double z = 0.0;
-  for (const Work& w : work_) {
-    if (w.critical) continue;
-    const float gap = (w.fit.id == kNoEntry ? 0.0f : w.fit.quality) - qmin;
-    if (gap < kWorstGap) z += std::exp(static_cast<double>(-kWorstSharpness * gap));
-  }
-  min_q_ = qmin;
-  min_scale_ = static_cast<float>(static_cast<double>(cfg_.worst_weight) * t / std::max(z, 1.0));
-  // The options of objects with no impostor were pushed while analysing, before this.
-  for (Option& o : options_) {
-    o.ratio = (o.q_new - o.q_old) * option_weight(work_[o.work], o.q_old) / std::max(o.time, 1e-6f);
-  }
+  if (!(cfg_.worst_weight > 0.0f) || worst_q_ > 1.0f) return;
+  min_q_ = worst_q_;
+  min_scale_ = static_cast<float>(static_cast<double>(cfg_.worst_weight) * worst_t_ /
+                                  std::max(worst_z_, 1.0));
 }
 
 // GREMM candidates, gathered while analysing (one pass over the objects): per impostor in use
@@ -479,6 +474,9 @@ void Planner::begin_candidates() {
   options_.clear();
   used_entries_.clear();
   unbaked_.clear();
+  worst_q_ = 2.0f;
+  worst_t_ = 0.0;
+  worst_z_ = 0.0;
   const std::size_t cap = cache_.index_capacity();
   if (entry_candidate_.size() < cap) {
     entry_candidate_.resize(cap, 0);
@@ -490,9 +488,9 @@ void Planner::begin_candidates() {
 void Planner::note_candidate(std::uint32_t wi) {
   const Work& w = work_[wi];
   if (w.critical) return;
-  if (w.fit.id == kNoEntry) {
+  if (cfg_.worst_weight > 0.0f) note_worst(w.fit.id == kNoEntry ? 0.0f : w.fit.quality, w.tau);
+  if (w.fit.id == kNoEntry) {  // its options are pushed by select_gremm(), once weigh_worst() ran
     unbaked_.push_back(wi);
-    push_options(wi, 0.0f, options_);
     return;
   }
   const std::uint32_t idx = cache_.index_of(w.fit.id);
@@ -559,6 +557,7 @@ void Planner::mark_served() {
 
 void Planner::select_gremm(float free_ms, bool all_true) {
   weigh_worst();
+  for (std::uint32_t wi : unbaked_) push_options(wi, 0.0f, options_);
   for (std::uint32_t idx : used_entries_) {
     const std::uint32_t wi = entry_candidate_[idx];
     push_options(wi, work_[wi].fit.quality, options_);
@@ -936,6 +935,8 @@ void Planner::assign() {
   }
   plan_.est_draw_ms = static_cast<float>(draw_ms);
   plan_.scene_quality = sq.value(cfg_);
+  plan_.quality_min = sq.min();
+  plan_.quality_mean = sq.mean();
 }
 
 float Planner::carry_in(const FrameInput& in, float budget) const {

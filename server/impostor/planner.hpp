@@ -138,6 +138,8 @@ struct FramePlan {
   // never-starve bakes, and the target is out of the planner's reach this frame.
   bool floor_bound = false;
   float scene_quality = 1.0f;        // eq 5.7
+  float quality_min = 1.0f;          // ... its worst object's quality
+  float quality_mean = 1.0f;         // ... and the importance-weighted mean
   std::uint32_t critical = 0, impostors = 0, true_draws = 0, fallbacks = 0, forced_bakes = 0;
   std::uint32_t failed_bakes = 0;  // chosen but the cache had no room
   std::uint32_t spare_true = 0;    // non-critical objects drawn true with spare time
@@ -199,6 +201,7 @@ class Planner {
   void push_options(std::uint32_t wi, float q_old, std::vector<Option>& options) const;
   [[nodiscard]] float importance_weight(float tau) const;  // tau^importance_exponent
   [[nodiscard]] float option_weight(const Work& w, float q_old) const;
+  void note_worst(float q, float tau);
   void weigh_worst();
   float new_quality(const Work& w, int lod) const;
   float new_quality(const Work& w, int lod, float res) const;
@@ -234,6 +237,11 @@ class Planner {
   float tail_ema_ms_ = 0.0f;
   float min_scale_ = 0.0f;  // weigh_worst(): the worst-object term's scale (0 = off) ...
   float min_q_ = 0.0f;      // ... and the lowest quality of a non-critical object
+  // ... from the analysis (note_candidate): the lowest quality so far, the sum of the weights,
+  // and the soft minimum's sum exp(-kWorstSharpness (q - lowest)), rescaled as the lowest falls
+  float worst_q_ = 2.0f;
+  double worst_t_ = 0.0;
+  double worst_z_ = 0.0;
   float spare_ms_ = 0.0f;   // free time the greedy left unspent this frame
   bool last_all_true_ = false;  // the previous frame was all true (select_all_true's hysteresis)
   float device_ms_ = 0.0f;  // time spent in the device's calls this frame (not overhead)

@@ -66,9 +66,18 @@ float object_quality(const Config& cfg, const Aspects& a) {
   return clamp01(s / wsum);
 }
 
+double SceneQuality::weighted_mean() const {
+  if (n_ == 0) return 1.0;
+  return weights_ > 1e-12 ? weighted_ / weights_ : plain_ / n_;
+}
+
+float SceneQuality::mean() const {
+  return static_cast<float>(weighted_mean());
+}
+
 float SceneQuality::value(const Config& cfg) const {
   if (n_ == 0) return 1.0f;
-  const double mean = weights_ > 1e-12 ? weighted_ / weights_ : plain_ / n_;
+  const double mean = weighted_mean();
   const auto cmin = static_cast<double>(cfg.cmin);
   const auto cmax = static_cast<double>(cfg.cmax);
   const auto cmean = static_cast<double>(cfg.cmean);

@@ -63,9 +63,12 @@ class SceneQuality {
  public:
   void add(float q, float importance);
   [[nodiscard]] float value(const Config& cfg) const;
+  [[nodiscard]] float min() const { return qmin_; }  // its parts: the worst object (1 if none)
+  [[nodiscard]] float mean() const;                  // ... and the importance-weighted mean
   [[nodiscard]] int count() const { return n_; }
 
  private:
+  [[nodiscard]] double weighted_mean() const;
   double weighted_ = 0.0;
   double weights_ = 0.0;
   double plain_ = 0.0;

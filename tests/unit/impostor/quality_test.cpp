@@ -95,16 +95,21 @@ TEST(ImpostorQuality, SceneQualityEq57) {
   const Config cfg = Config{}.resolved();  // cmin = cmax = 0.25, cmean = 1
   SceneQuality s;
   EXPECT_FLOAT_EQ(s.value(cfg), 1.0f);  // empty scene
+  EXPECT_FLOAT_EQ(s.min(), 1.0f);
+  EXPECT_FLOAT_EQ(s.mean(), 1.0f);
   s.add(1.0f, 0.5f);
   s.add(0.5f, 0.3f);
   s.add(0.2f, 0.2f);
   // mean = (0.5 + 0.15 + 0.04)/1.0 = 0.69; (0.25*0.2 + 0.25*1 + 1*0.69)/1.5 = 0.99/1.5 = 0.66
   EXPECT_NEAR(s.value(cfg), 0.66f, 1e-6f);
+  EXPECT_FLOAT_EQ(s.min(), 0.2f);  // its parts, as the frame log shows them
+  EXPECT_NEAR(s.mean(), 0.69f, 1e-6f);
   // All importances zero: plain mean (1+0.5)/2 = 0.75; (0.25*0.5 + 0.25*1 + 0.75)/1.5 = 0.75
   SceneQuality z;
   z.add(1.0f, 0.0f);
   z.add(0.5f, 0.0f);
   EXPECT_NEAR(z.value(cfg), 0.75f, 1e-6f);
+  EXPECT_NEAR(z.mean(), 0.75f, 1e-6f);
 }
 
 }  // namespace
