@@ -294,10 +294,34 @@ void Planner::estimate_draw(Work& w, const ObjState* st) const {
   if (!w.critical && w.fit.id != kNoEntry) r = {Kind::impostor, 0, w.fit.id};
   w.est_ms = draw_cost(r, w.o->model);
   if (!st || st->last_frame + 1 != frame_) return;
-  if (st->prev.kind != Kind::none &&
-      now_ms_ - st->since_ms < static_cast<double>(cfg_.transition_ms)) {
-    w.est_ms += draw_cost(st->prev, w.o->model);
-  }
+  const Fade f = next_fade(*st, r);
+  if (blend_at(f, now_ms_) < 1.0) w.est_ms += draw_cost(f.prev, w.o->model);
+}
+
+// The opacity of the representation fade `f` leads to, at time t_ms (1: no fade, or done).
+double Planner::blend_at(const Fade& f, double t_ms) const {
+  if (f.prev.kind == Kind::none || !(cfg_.transition_ms > 0.0f)) return 1.0;
+  const double b = (t_ms - f.since_ms) / static_cast<double>(cfg_.transition_ms);
+  return std::isfinite(b) ? std::clamp(b, 0.0, 1.0) : 1.0;
+}
+
+// The cross-fade (thesis 8.1) of an object shown last frame once it shows `rep` this frame.
+// A switch starts at the previous frame, s: the first frame it is seen already shows `rep` at
+// dt/transition_ms (one starting now would draw `rep` at opacity 0 for a frame: its full cost for
+// nothing). If the object was still fading at s, from `prev` to `cur` with `cur` at opacity b,
+// going back to `prev` reverses that fade from where it stands (`prev` at 1 - b: no jump, and
+// no full fade again: a tree drawn true with spare time for a frame or two and sent back to its
+// impostor costs the frames it takes to return, not transition_ms with both drawn). A third
+// representation fades from `cur` (what was fading out is dropped; keeping the more visible of
+// the two instead cost 0.4-0.6 dB on thesis-23k-160: it drops the true tree more often).
+Planner::Fade Planner::next_fade(const ObjState& st, const Representation& rep) const {
+  if (rep == st.cur) return {st.prev, st.since_ms};
+  if (!(cfg_.transition_ms > 0.0f)) return {};
+  const double s = std::min(prev_now_ms_, now_ms_);
+  const double b = blend_at({st.prev, st.since_ms}, s);
+  if (b < 1.0 && rep == st.prev)
+    return {st.cur, s - (1.0 - b) * static_cast<double>(cfg_.transition_ms)};
+  return {st.cur, s};
 }
 
 // Protects what the object shows (its best fit, and what it fades from) before any eviction can
@@ -913,17 +937,15 @@ void Planner::assign() {
       st->cur = rep;
       st->prev = {};
     } else if (!(st->cur == rep)) {
-      st->prev = st->cur;
+      const Fade f = next_fade(*st, rep);
+      st->prev = f.prev;
       st->cur = rep;
-      st->since_ms = now_ms_;
+      st->since_ms = f.since_ms;
     }
     st->last_frame = frame_;
     if (st->prev.kind == Kind::impostor && !cache_.valid(st->prev.entry)) st->prev = {};
     if (st->prev.kind != Kind::none) {
-      const double t = cfg_.transition_ms > 0.0f
-                           ? (now_ms_ - st->since_ms) / static_cast<double>(cfg_.transition_ms)
-                           : 1.0;
-      d.blend = static_cast<float>(std::clamp(std::isfinite(t) ? t : 1.0, 0.0, 1.0));
+      d.blend = static_cast<float>(blend_at({st->prev, st->since_ms}, now_ms_));
       if (d.blend >= 1.0f) {
         st->prev = {};
       } else {
@@ -1024,6 +1046,7 @@ const FramePlan& Planner::plan(const FrameInput& in, Device& dev) {
   plan_.overhead_ms = std::max(0.0f, ms_since(t0) - device_ms_);
 
   prev_camera_ = in.camera;
+  prev_now_ms_ = now_ms_;
   has_prev_ = true;
   last_budget_ = budget;
   last_carry_in_ = plan_.carry_in_ms;

@@ -8,6 +8,11 @@
 //   4. draw p.draws: each item has a `current` representation (true geometry at a LOD, or an
 //      impostor entry: planner.cache().get(id)) and, during a cross-fade, a `previous` one:
 //      draw current with opacity `blend` and previous with 1-blend (thesis 8.1: no hard swaps).
+//      A switch's fade is taken to start at the previous frame (its first frame already shows
+//      the new representation at dt/transition_ms, not at 0: no frame draws it invisible); a
+//      switch back to what the object is fading from reverses the fade from where it stands
+//      (no jump, no restart); a switch to a third representation fades from the one the
+//      object was fading to.
 // What plan() does (GREMM.md §2, §8):
 //   importance tau (eq 5.1-5.5) for every object; objects with tau > critical_threshold, or with
 //   the camera inside/on their cylinder or within critical_distance_factor*c, are CRITICAL and
@@ -215,6 +220,12 @@ class Planner {
   [[nodiscard]] float carry_in(const FrameInput& in, float budget) const;
   [[nodiscard]] FitQuery query_of(const Work& w) const;
   [[nodiscard]] float draw_cost(const Representation& r, std::uint32_t model) const;
+  struct Fade {
+    Representation prev;  // kind none: no cross-fade
+    double since_ms = 0.0;
+  };
+  [[nodiscard]] Fade next_fade(const ObjState& st, const Representation& rep) const;
+  [[nodiscard]] double blend_at(const Fade& f, double t_ms) const;
   ObjState* state_of(std::uint32_t object);
   [[nodiscard]] const ObjState* find_state(std::uint32_t object) const;  // never grows
   ObjState* grow_states(std::uint32_t object);  // state_of's slow path
@@ -248,6 +259,7 @@ class Planner {
   std::uint32_t rr_cursor_ = 0;
   bool rr_started_ = false;
   double now_ms_ = 0.0;
+  double prev_now_ms_ = 0.0;  // the previous plan's now_ms (where a switch's fade starts)
 
   std::unique_ptr<Helper> helper_;  // started by the first frame of kParallelObjects or more
   bool helper_failed_ = false;      // the thread could not be started: the analysis runs alone

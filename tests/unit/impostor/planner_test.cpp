@@ -526,24 +526,30 @@ TEST(ImpostorPlanner, MemoryBudgetNeverExceededOnARandomFlight) {
   EXPECT_GT(planner.cache().stats().evictions, 0u);  // the small cache really was under pressure
 }
 
-TEST(ImpostorPlanner, TransitionsRampOverTheConfiguredTime) {
+// The cross-fade tests: one tree, 250 ms fades.
+Config fade_config() {
   Config c = quiet_config();
   c.transition_ms = 250.0f;
+  return c;
+}
+
+TEST(ImpostorPlanner, TransitionsRampOverTheConfiguredTime) {
   RecordingDevice dev;
-  Planner planner(c);
+  Planner planner(fade_config());
   const std::vector<VisibleObject> objs = {tree(0, {0, 0, -50})};
   // t = 0: camera 3 m away -> critical, true geometry, nothing to fade from yet.
   const FramePlan& p0 = planner.plan(input(camera_at({0, 0, -47}), objs, 16.0f, 0.0), dev);
   EXPECT_EQ(p0.draws[0].current.kind, Kind::true_geometry);
   EXPECT_EQ(p0.draws[0].previous.kind, Kind::none);
-  // t = 100: far away -> impostor baked; fade from true (LOD 0) starts: blend 0.
+  // t = 100: far away -> impostor baked; the fade from true (LOD 0) started at the previous
+  // frame (t = 0), so this first frame of it already shows the impostor at 100/250 = 0.4.
   const FramePlan& p1 = planner.plan(input(camera_at({0, 0, 0}), objs, 16.0f, 100.0), dev);
   EXPECT_EQ(p1.draws[0].current.kind, Kind::impostor);
   EXPECT_EQ(p1.draws[0].previous.kind, Kind::true_geometry);
-  EXPECT_FLOAT_EQ(p1.draws[0].blend, 0.0f);
-  // t = 225: (225 - 100)/250 = 0.5.
+  EXPECT_NEAR(p1.draws[0].blend, 0.4f, 1e-6f);
+  // t = 225: 225/250 = 0.9.
   const FramePlan& p2 = planner.plan(input(camera_at({0, 0, 0}), objs, 16.0f, 225.0), dev);
-  EXPECT_NEAR(p2.draws[0].blend, 0.5f, 1e-6f);
+  EXPECT_NEAR(p2.draws[0].blend, 0.9f, 1e-6f);
   EXPECT_EQ(p2.draws[0].previous.kind, Kind::true_geometry);
   // t = 350: done, no previous.
   const FramePlan& p3 = planner.plan(input(camera_at({0, 0, 0}), objs, 16.0f, 350.0), dev);
@@ -560,10 +566,60 @@ TEST(ImpostorPlanner, TransitionsRampOverTheConfiguredTime) {
   EXPECT_EQ(p4.bakes[0].replaces, old_entry);
   EXPECT_EQ(p4.draws[0].previous.kind, Kind::impostor);
   EXPECT_EQ(p4.draws[0].previous.entry, old_entry);
-  EXPECT_FLOAT_EQ(p4.draws[0].blend, 0.0f);
+  EXPECT_NEAR(p4.draws[0].blend, 0.2f, 1e-6f);  // (400 - 350) / 250
   const FramePlan& p5 = planner.plan(input(cam, objs, 16.0f, 462.5), dev);
-  EXPECT_NEAR(p5.draws[0].blend, 0.25f, 1e-6f);  // 62.5 / 250
+  EXPECT_NEAR(p5.draws[0].blend, 0.45f, 1e-6f);  // 112.5 / 250
   EXPECT_TRUE(planner.cache().valid(old_entry));
+}
+
+// Going back to what an object is fading from continues from where the fade stands: no jump to
+// the other side and no full fade again (each frame of one draws both).
+TEST(ImpostorPlanner, TransitionsReverseFromWhereTheyStand) {
+  RecordingDevice dev;
+  Planner planner(fade_config());
+  const std::vector<VisibleObject> objs = {tree(0, {0, 0, -50})};
+  const Camera near = camera_at({0, 0, -47});  // critical: true at LOD 0
+  const Camera far = camera_at({0, 0, 0});     // an impostor
+  planner.plan(input(near, objs, 16.0f, 0.0), dev);
+  const FramePlan& p1 = planner.plan(input(far, objs, 16.0f, 100.0), dev);
+  ASSERT_EQ(p1.draws[0].current.kind, Kind::impostor);
+  ASSERT_NEAR(p1.draws[0].blend, 0.4f, 1e-6f);  // true geometry still at 0.6
+  const EntryId entry = p1.draws[0].current.entry;
+  // t = 150: back near. At t = 100 the true tree stood at 0.6; 50 ms later it is at 0.8, the
+  // impostor at 0.2 (a restart would show true at 0 and fade for another 250 ms).
+  const FramePlan& p2 = planner.plan(input(near, objs, 16.0f, 150.0), dev);
+  EXPECT_EQ(p2.draws[0].current.kind, Kind::true_geometry);
+  EXPECT_EQ(p2.draws[0].previous.kind, Kind::impostor);
+  EXPECT_EQ(p2.draws[0].previous.entry, entry);
+  EXPECT_NEAR(p2.draws[0].blend, 0.8f, 1e-6f);
+  // t = 200: the true tree at 1, done: 100 ms of fade back, not 250.
+  const FramePlan& p3 = planner.plan(input(near, objs, 16.0f, 200.0), dev);
+  EXPECT_FLOAT_EQ(p3.draws[0].blend, 1.0f);
+  EXPECT_EQ(p3.draws[0].previous.kind, Kind::none);
+}
+
+// A switch to a third representation mid-fade fades from the one the object was fading to.
+TEST(ImpostorPlanner, ThirdRepresentationFadesFromTheOneFadingIn) {
+  RecordingDevice dev;
+  Planner planner(fade_config());
+  const std::vector<VisibleObject> objs = {tree(0, {0, 0, -50})};
+  planner.plan(input(camera_at({0, 0, -47}), objs, 16.0f, 0.0), dev);  // true
+  const FramePlan& p1 = planner.plan(input(camera_at({0, 0, 0}), objs, 16.0f, 100.0), dev);
+  ASSERT_EQ(p1.draws[0].current.kind, Kind::impostor);  // fading in from t = 0: 0.4
+  const EntryId first = p1.draws[0].current.entry;
+  // Orbiting 15 degrees round the tree needs a new bake.
+  const float a = glm::radians(15.0f);
+  const glm::vec3 eye(50.0f * std::sin(a), 0.0f, -50.0f + 50.0f * std::cos(a));
+  const FramePlan& p =
+      planner.plan(input(camera_at(eye, glm::vec3(0, 0, -50) - eye), objs, 16.0f, 125.0), dev);
+  ASSERT_EQ(p.bakes.size(), 1u);
+  ASSERT_EQ(p.draws[0].current.kind, Kind::impostor);
+  ASSERT_NE(p.draws[0].current.entry, first);
+  // From the first impostor (kept valid while it fades), from the previous frame: 25 / 250.
+  EXPECT_EQ(p.draws[0].previous.kind, Kind::impostor);
+  EXPECT_EQ(p.draws[0].previous.entry, first);
+  EXPECT_TRUE(planner.cache().valid(first));
+  EXPECT_NEAR(p.draws[0].blend, 0.1f, 1e-6f);
 }
 
 TEST(ImpostorPlanner, InstancesShareImpostorsInModelSpace) {
