@@ -306,18 +306,21 @@ double Planner::blend_at(const Fade& f, double t_ms) const {
 }
 
 // The cross-fade (thesis 8.1) of an object shown last frame once it shows `rep` this frame.
-// A switch starts at the previous frame, s: the first frame it is seen already shows `rep` at
-// dt/transition_ms (one starting now would draw `rep` at opacity 0 for a frame: its full cost for
-// nothing). If the object was still fading at s, from `prev` to `cur` with `cur` at opacity b,
-// going back to `prev` reverses that fade from where it stands (`prev` at 1 - b: no jump, and
-// no full fade again: a tree drawn true with spare time for a frame or two and sent back to its
-// impostor costs the frames it takes to return, not transition_ms with both drawn). A third
-// representation fades from `cur` (what was fading out is dropped; keeping the more visible of
-// the two instead cost 0.4-0.6 dB on thesis-23k-160: it drops the true tree more often).
+// A switch starts at the previous frame, s (at most one budget back): the first frame it is seen
+// already shows `rep` at dt/transition_ms (one starting now would draw `rep` at opacity 0 for a
+// frame: its full cost for nothing). If the object was still fading at s, from `prev` to `cur` with
+// `cur` at opacity b, going back to `prev` reverses that fade from where it stands (`prev` at 1 -
+// b: no jump, and no full fade again: a tree drawn true with spare time for a frame or two and sent
+// back to its impostor costs the frames it takes to return, not transition_ms with both drawn). A
+// third representation fades from `cur` (what was fading out is dropped; keeping the more visible
+// of the two instead cost 0.4-0.6 dB on thesis-23k-160: it drops the true tree more often).
 Planner::Fade Planner::next_fade(const ObjState& st, const Representation& rep) const {
   if (rep == st.cur) return {st.prev, st.since_ms};
   if (!(cfg_.transition_ms > 0.0f)) return {};
-  const double s = std::min(prev_now_ms_, now_ms_);
+  // No further back than one frame's budget: after a pause (a still camera draws no frames)
+  // the previous frame is long past, and starting there would make the switch a hard swap.
+  const double s =
+      std::clamp(prev_now_ms_, now_ms_ - static_cast<double>(plan_.budget_ms), now_ms_);
   const double b = blend_at({st.prev, st.since_ms}, s);
   if (b < 1.0 && rep == st.prev)
     return {st.cur, s - (1.0 - b) * static_cast<double>(cfg_.transition_ms)};

@@ -8,11 +8,11 @@
 //   4. draw p.draws: each item has a `current` representation (true geometry at a LOD, or an
 //      impostor entry: planner.cache().get(id)) and, during a cross-fade, a `previous` one:
 //      draw current with opacity `blend` and previous with 1-blend (thesis 8.1: no hard swaps).
-//      A switch's fade is taken to start at the previous frame (its first frame already shows
-//      the new representation at dt/transition_ms, not at 0: no frame draws it invisible); a
-//      switch back to what the object is fading from reverses the fade from where it stands
-//      (no jump, no restart); a switch to a third representation fades from the one the
-//      object was fading to.
+//      A switch's fade is taken to start at the previous frame, at most budget_ms back (its
+//      first frame already shows the new representation at dt/transition_ms, not at 0: no
+//      frame draws it invisible); a switch back to what the object is fading from reverses the
+//      fade from where it stands (no jump, no restart); a switch to a third representation
+//      fades from the one the object was fading to.
 // What plan() does (GREMM.md §2, §8):
 //   importance tau (eq 5.1-5.5) for every object; objects with tau > critical_threshold, or with
 //   the camera inside/on their cylinder or within critical_distance_factor*c, are CRITICAL and

@@ -526,100 +526,113 @@ TEST(ImpostorPlanner, MemoryBudgetNeverExceededOnARandomFlight) {
   EXPECT_GT(planner.cache().stats().evictions, 0u);  // the small cache really was under pressure
 }
 
-// The cross-fade tests: one tree, 250 ms fades.
-Config fade_config() {
-  Config c = quiet_config();
-  c.transition_ms = 250.0f;
-  return c;
-}
+// The cross-fade tests: one tree at (0, 0, -50), 250 ms fades, a 50 ms budget; seen from 3 m
+// it is critical (true at LOD 0), from the origin an impostor, and orbiting 15 degrees round it
+// needs a new bake (q drops to (0.25 + 0.5*3)/2.5 = 0.7).
+struct FadeRig {
+  RecordingDevice dev;
+  Planner planner{[] {
+    Config c = quiet_config();
+    c.transition_ms = 250.0f;
+    return c;
+  }()};
+  std::vector<VisibleObject> objs = {tree(0, {0, 0, -50})};
+  const FramePlan& plan(const Camera& cam, double t) {
+    return planner.plan(input(cam, objs, 50.0f, t), dev);
+  }
+  static Camera near() { return camera_at({0, 0, -47}); }
+  static Camera far() { return camera_at({0, 0, 0}); }
+  static Camera orbit() {
+    const float a = glm::radians(15.0f);
+    const glm::vec3 eye(50.0f * std::sin(a), 0.0f, -50.0f + 50.0f * std::cos(a));
+    return camera_at(eye, glm::vec3(0, 0, -50) - eye);
+  }
+};
 
 TEST(ImpostorPlanner, TransitionsRampOverTheConfiguredTime) {
-  RecordingDevice dev;
-  Planner planner(fade_config());
-  const std::vector<VisibleObject> objs = {tree(0, {0, 0, -50})};
-  // t = 0: camera 3 m away -> critical, true geometry, nothing to fade from yet.
-  const FramePlan& p0 = planner.plan(input(camera_at({0, 0, -47}), objs, 16.0f, 0.0), dev);
+  FadeRig r;
+  // t = 0: true geometry, nothing to fade from yet.
+  const FramePlan& p0 = r.plan(FadeRig::near(), 0.0);
   EXPECT_EQ(p0.draws[0].current.kind, Kind::true_geometry);
   EXPECT_EQ(p0.draws[0].previous.kind, Kind::none);
-  // t = 100: far away -> impostor baked; the fade from true (LOD 0) started at the previous
-  // frame (t = 0), so this first frame of it already shows the impostor at 100/250 = 0.4.
-  const FramePlan& p1 = planner.plan(input(camera_at({0, 0, 0}), objs, 16.0f, 100.0), dev);
+  // t = 50: impostor baked; the fade from true (LOD 0) started at the previous frame (t = 0),
+  // so this first frame of it already shows the impostor at 50/250 = 0.2.
+  const FramePlan& p1 = r.plan(FadeRig::far(), 50.0);
   EXPECT_EQ(p1.draws[0].current.kind, Kind::impostor);
   EXPECT_EQ(p1.draws[0].previous.kind, Kind::true_geometry);
-  EXPECT_NEAR(p1.draws[0].blend, 0.4f, 1e-6f);
-  // t = 225: 225/250 = 0.9.
-  const FramePlan& p2 = planner.plan(input(camera_at({0, 0, 0}), objs, 16.0f, 225.0), dev);
-  EXPECT_NEAR(p2.draws[0].blend, 0.9f, 1e-6f);
+  EXPECT_NEAR(p1.draws[0].blend, 0.2f, 1e-6f);
+  // t = 175: 175/250 = 0.7.
+  const FramePlan& p2 = r.plan(FadeRig::far(), 175.0);
+  EXPECT_NEAR(p2.draws[0].blend, 0.7f, 1e-6f);
   EXPECT_EQ(p2.draws[0].previous.kind, Kind::true_geometry);
-  // t = 350: done, no previous.
-  const FramePlan& p3 = planner.plan(input(camera_at({0, 0, 0}), objs, 16.0f, 350.0), dev);
+  // t = 300: done, no previous.
+  const FramePlan& p3 = r.plan(FadeRig::far(), 300.0);
   EXPECT_FLOAT_EQ(p3.draws[0].blend, 1.0f);
   EXPECT_EQ(p3.draws[0].previous.kind, Kind::none);
   const EntryId old_entry = p3.draws[0].current.entry;
-  // Orbit 15 degrees round the tree: q drops to (0.25 + 0.5*3)/2.5 = 0.7, a new impostor is
-  // baked for it, and the old one fades out (kept alive while it does).
-  const float a = glm::radians(15.0f);
-  const glm::vec3 eye(50.0f * std::sin(a), 0.0f, -50.0f + 50.0f * std::cos(a));
-  const Camera cam = camera_at(eye, glm::vec3(0, 0, -50) - eye);
-  const FramePlan& p4 = planner.plan(input(cam, objs, 16.0f, 400.0), dev);
+  // Orbit: a new impostor, and the old one fades out (kept alive while it does).
+  const FramePlan& p4 = r.plan(FadeRig::orbit(), 350.0);
   ASSERT_EQ(p4.bakes.size(), 1u);
   EXPECT_EQ(p4.bakes[0].replaces, old_entry);
   EXPECT_EQ(p4.draws[0].previous.kind, Kind::impostor);
   EXPECT_EQ(p4.draws[0].previous.entry, old_entry);
-  EXPECT_NEAR(p4.draws[0].blend, 0.2f, 1e-6f);  // (400 - 350) / 250
-  const FramePlan& p5 = planner.plan(input(cam, objs, 16.0f, 462.5), dev);
-  EXPECT_NEAR(p5.draws[0].blend, 0.45f, 1e-6f);  // 112.5 / 250
-  EXPECT_TRUE(planner.cache().valid(old_entry));
+  EXPECT_NEAR(p4.draws[0].blend, 0.2f, 1e-6f);  // (350 - 300) / 250
+  const FramePlan& p5 = r.plan(FadeRig::orbit(), 462.5);
+  EXPECT_NEAR(p5.draws[0].blend, 0.65f, 1e-6f);  // 162.5 / 250
+  EXPECT_TRUE(r.planner.cache().valid(old_entry));
+}
+
+// After a pause (a still camera draws no frames) a switch starts at most one budget back, not
+// at the last frame: that would be a hard swap.
+TEST(ImpostorPlanner, SwitchAfterAPauseFadesFromOneBudgetBack) {
+  FadeRig r;
+  r.plan(FadeRig::near(), 0.0);
+  const FramePlan& p = r.plan(FadeRig::far(), 5000.0);
+  EXPECT_EQ(p.draws[0].current.kind, Kind::impostor);
+  EXPECT_EQ(p.draws[0].previous.kind, Kind::true_geometry);
+  EXPECT_NEAR(p.draws[0].blend, 0.2f, 1e-6f);  // 50 / 250
 }
 
 // Going back to what an object is fading from continues from where the fade stands: no jump to
 // the other side and no full fade again (each frame of one draws both).
 TEST(ImpostorPlanner, TransitionsReverseFromWhereTheyStand) {
-  RecordingDevice dev;
-  Planner planner(fade_config());
-  const std::vector<VisibleObject> objs = {tree(0, {0, 0, -50})};
-  const Camera near = camera_at({0, 0, -47});  // critical: true at LOD 0
-  const Camera far = camera_at({0, 0, 0});     // an impostor
-  planner.plan(input(near, objs, 16.0f, 0.0), dev);
-  const FramePlan& p1 = planner.plan(input(far, objs, 16.0f, 100.0), dev);
+  FadeRig r;
+  r.plan(FadeRig::near(), 0.0);
+  r.plan(FadeRig::far(), 50.0);
+  const FramePlan& p1 = r.plan(FadeRig::far(), 150.0);
   ASSERT_EQ(p1.draws[0].current.kind, Kind::impostor);
-  ASSERT_NEAR(p1.draws[0].blend, 0.4f, 1e-6f);  // true geometry still at 0.6
+  ASSERT_NEAR(p1.draws[0].blend, 0.6f, 1e-6f);  // true geometry still at 0.4
   const EntryId entry = p1.draws[0].current.entry;
-  // t = 150: back near. At t = 100 the true tree stood at 0.6; 50 ms later it is at 0.8, the
-  // impostor at 0.2 (a restart would show true at 0 and fade for another 250 ms).
-  const FramePlan& p2 = planner.plan(input(near, objs, 16.0f, 150.0), dev);
+  // t = 200: back near. The true tree stood at 0.4 at t = 150; 50 ms later it is at 0.6, the
+  // impostor at 0.4 (a restart would show true at 0.2 and fade for another 200 ms).
+  const FramePlan& p2 = r.plan(FadeRig::near(), 200.0);
   EXPECT_EQ(p2.draws[0].current.kind, Kind::true_geometry);
   EXPECT_EQ(p2.draws[0].previous.kind, Kind::impostor);
   EXPECT_EQ(p2.draws[0].previous.entry, entry);
-  EXPECT_NEAR(p2.draws[0].blend, 0.8f, 1e-6f);
-  // t = 200: the true tree at 1, done: 100 ms of fade back, not 250.
-  const FramePlan& p3 = planner.plan(input(near, objs, 16.0f, 200.0), dev);
+  EXPECT_NEAR(p2.draws[0].blend, 0.6f, 1e-6f);
+  EXPECT_NEAR(r.plan(FadeRig::near(), 250.0).draws[0].blend, 0.8f, 1e-6f);
+  // t = 300: the true tree at 1, done: 100 ms back after 150 ms out.
+  const FramePlan& p3 = r.plan(FadeRig::near(), 300.0);
   EXPECT_FLOAT_EQ(p3.draws[0].blend, 1.0f);
   EXPECT_EQ(p3.draws[0].previous.kind, Kind::none);
 }
 
 // A switch to a third representation mid-fade fades from the one the object was fading to.
 TEST(ImpostorPlanner, ThirdRepresentationFadesFromTheOneFadingIn) {
-  RecordingDevice dev;
-  Planner planner(fade_config());
-  const std::vector<VisibleObject> objs = {tree(0, {0, 0, -50})};
-  planner.plan(input(camera_at({0, 0, -47}), objs, 16.0f, 0.0), dev);  // true
-  const FramePlan& p1 = planner.plan(input(camera_at({0, 0, 0}), objs, 16.0f, 100.0), dev);
-  ASSERT_EQ(p1.draws[0].current.kind, Kind::impostor);  // fading in from t = 0: 0.4
+  FadeRig r;
+  r.plan(FadeRig::near(), 0.0);
+  const FramePlan& p1 = r.plan(FadeRig::far(), 50.0);
+  ASSERT_EQ(p1.draws[0].current.kind, Kind::impostor);  // fading in from t = 0: 0.2
   const EntryId first = p1.draws[0].current.entry;
-  // Orbiting 15 degrees round the tree needs a new bake.
-  const float a = glm::radians(15.0f);
-  const glm::vec3 eye(50.0f * std::sin(a), 0.0f, -50.0f + 50.0f * std::cos(a));
-  const FramePlan& p =
-      planner.plan(input(camera_at(eye, glm::vec3(0, 0, -50) - eye), objs, 16.0f, 125.0), dev);
+  const FramePlan& p = r.plan(FadeRig::orbit(), 100.0);
   ASSERT_EQ(p.bakes.size(), 1u);
   ASSERT_EQ(p.draws[0].current.kind, Kind::impostor);
   ASSERT_NE(p.draws[0].current.entry, first);
-  // From the first impostor (kept valid while it fades), from the previous frame: 25 / 250.
+  // From the first impostor (kept valid while it fades), from the previous frame: 50 / 250.
   EXPECT_EQ(p.draws[0].previous.kind, Kind::impostor);
   EXPECT_EQ(p.draws[0].previous.entry, first);
-  EXPECT_TRUE(planner.cache().valid(first));
-  EXPECT_NEAR(p.draws[0].blend, 0.1f, 1e-6f);
+  EXPECT_TRUE(r.planner.cache().valid(first));
+  EXPECT_NEAR(p.draws[0].blend, 0.2f, 1e-6f);
 }
 
 TEST(ImpostorPlanner, InstancesShareImpostorsInModelSpace) {
