@@ -294,6 +294,7 @@ void Planner::estimate_draw(Work& w, const ObjState* st) const {
   if (!w.critical && w.fit.id != kNoEntry) r = {Kind::impostor, 0, w.fit.id};
   w.est_ms = draw_cost(r, w.o->model);
   if (!st || st->last_frame + 1 != frame_) return;
+  if (r == st->cur && st->prev.kind == Kind::none) return;  // most objects: no switch, no fade
   const Fade f = next_fade(*st, r);
   if (blend_at(f, now_ms_) < 1.0) w.est_ms += draw_cost(f.prev, w.o->model);
 }
