@@ -81,8 +81,7 @@ struct Planner::Option {
 
 struct Planner::ObjState {
   Representation cur;
-  Representation prev;
-  double since_ms = 0.0;
+  Fade fade;  // what `cur` fades from, and since when
   std::uint64_t last_frame = 0;
   float yaw = 0.0f;
   float cs = 1.0f;
@@ -294,7 +293,7 @@ void Planner::estimate_draw(Work& w, const ObjState* st) const {
   if (!w.critical && w.fit.id != kNoEntry) r = {Kind::impostor, 0, w.fit.id};
   w.est_ms = draw_cost(r, w.o->model);
   if (!st || st->last_frame + 1 != frame_) return;
-  if (r == st->cur && st->prev.kind == Kind::none) return;  // most objects: no switch, no fade
+  if (r == st->cur && st->fade.prev.kind == Kind::none) return;  // most: no switch, no fade
   const Fade f = next_fade(*st, r);
   if (blend_at(f, now_ms_) < 1.0) w.est_ms += draw_cost(f.prev, w.o->model);
 }
@@ -316,14 +315,14 @@ double Planner::blend_at(const Fade& f, double t_ms) const {
 // third representation fades from `cur` (what was fading out is dropped; keeping the more visible
 // of the two instead cost 0.4-0.6 dB on thesis-23k-160: it drops the true tree more often).
 Planner::Fade Planner::next_fade(const ObjState& st, const Representation& rep) const {
-  if (rep == st.cur) return {st.prev, st.since_ms};
+  if (rep == st.cur) return st.fade;
   if (!(cfg_.transition_ms > 0.0f)) return {};
   // No further back than one frame's budget: after a pause (a still camera draws no frames)
   // the previous frame is long past, and starting there would make the switch a hard swap.
   const double s =
       std::clamp(prev_now_ms_, now_ms_ - static_cast<double>(plan_.budget_ms), now_ms_);
-  const double b = blend_at({st.prev, st.since_ms}, s);
-  if (b < 1.0 && rep == st.prev)
+  const double b = blend_at(st.fade, s);
+  if (b < 1.0 && rep == st.fade.prev)
     return {st.cur, s - (1.0 - b) * static_cast<double>(cfg_.transition_ms)};
   return {st.cur, s};
 }
@@ -334,7 +333,7 @@ void Planner::protect_shown(const Work& w, const ObjState* st) {
   if (!w.critical && w.fit.id != kNoEntry) cache_.protect(w.fit.id);
   if (!st || st->last_frame + 1 != frame_) return;
   if (st->cur.kind == Kind::impostor && st->cur.entry != w.fit.id) cache_.protect(st->cur.entry);
-  if (st->prev.kind == Kind::impostor) cache_.protect(st->prev.entry);
+  if (st->fade.prev.kind == Kind::impostor) cache_.protect(st->fade.prev.entry);
 }
 
 float Planner::analyse(const FrameInput& in) {
@@ -938,24 +937,22 @@ void Planner::assign() {
     if (!st) continue;
     const bool continuing = st->last_frame + 1 == frame_ && st->last_frame != 0;
     if (!continuing) {
-      st->cur = rep;
-      st->prev = {};
-    } else if (!(st->cur == rep)) {
-      const Fade f = next_fade(*st, rep);
-      st->prev = f.prev;
-      st->cur = rep;
-      st->since_ms = f.since_ms;
+      st->fade = {};
+    } else if (!(st->cur == rep)) {  // (the common case, no switch, keeps its fade as it is)
+      st->fade = next_fade(*st, rep);
     }
+    st->cur = rep;
     st->last_frame = frame_;
-    if (st->prev.kind == Kind::impostor && !cache_.valid(st->prev.entry)) st->prev = {};
-    if (st->prev.kind != Kind::none) {
-      d.blend = static_cast<float>(blend_at({st->prev, st->since_ms}, now_ms_));
+    Representation& prev = st->fade.prev;
+    if (prev.kind == Kind::impostor && !cache_.valid(prev.entry)) prev = {};
+    if (prev.kind != Kind::none) {
+      d.blend = static_cast<float>(blend_at(st->fade, now_ms_));
       if (d.blend >= 1.0f) {
-        st->prev = {};
+        prev = {};
       } else {
-        d.previous = st->prev;
-        draw_ms += static_cast<double>(draw_cost(st->prev, w.o->model));
-        if (st->prev.kind == Kind::impostor) cache_.touch(st->prev.entry);
+        d.previous = prev;
+        draw_ms += static_cast<double>(draw_cost(prev, w.o->model));
+        if (prev.kind == Kind::impostor) cache_.touch(prev.entry);
       }
     }
   }
