@@ -619,6 +619,7 @@ void Planner::select_gremm(float free_ms, bool all_true) {
   const auto min_bakes =
       all_true ? std::size_t{0} : static_cast<std::size_t>(cfg_.min_bakes_per_frame);
   float spent = 0.0f;
+  bool blocked = false;  // stopped at a bake that does not fit (rather than out of options)
   std::size_t scan_left = kMaxServedScan;
   while (!options_.empty() && chosen_.size() < max_bakes) {
     std::pop_heap(options_.begin(), options_.end(), by_ratio);
@@ -637,7 +638,10 @@ void Planner::select_gremm(float free_ms, bool all_true) {
     const float time =
         all_true ? cost_.bake_ms(w.o->model, opt.lod) : opt.time - served_by(w, opt.lod, scan_left);
     const bool forced = time > remaining;
-    if (forced && chosen_.size() >= min_bakes) break;  // the best no longer fits: stop
+    if (forced && chosen_.size() >= min_bakes) {  // the best no longer fits: stop
+      blocked = true;
+      break;
+    }
     // Forced past the budget only for an object that needs it (the thesis's reason: poor
     // quality is worse than a slower frame); the next best ratio may.
     if (forced && opt.q_new - opt.q_old < cfg_.forced_min_gain) continue;
@@ -647,7 +651,13 @@ void Planner::select_gremm(float free_ms, bool all_true) {
     w.chosen = true;
     if (!all_true) mark_served();
   }
-  spare_ms_ = std::max(0.0f, free_ms - spent);
+  // Spare is time no bake wants. Where the greedy stopped at a bake that did not fit, what is
+  // left carries to the next frame, where that bake fits; only what the carry's bound would
+  // lose is spare. Spent on trees drawn true, it cost bakes twice over: the time, and the
+  // fade back to the impostor after (23k x 160 at 20 FPS: 20-30 % fewer bakes, 0.3-0.5 dB
+  // over 4x4 blocks; docs/results.md, twenty-fifth run).
+  const float left = std::max(0.0f, free_ms - spent);
+  spare_ms_ = blocked ? std::max(0.0f, left - cfg_.carry_max_fraction * plan_.budget_ms) : left;
 }
 
 // Spare time to true geometry: the free time the bakes left is spent on drawing the objects

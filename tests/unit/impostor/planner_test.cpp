@@ -883,19 +883,14 @@ TEST(ImpostorPlanner, TheDevicesTimeIsNotChargedAsPlanningOverhead) {
   EXPECT_LT(p2.charged_overhead_ms, 20.0f);
 }
 
-// Ten trees of ten models with three LODs (true: 2, 1 and 0.5 ms), none cached, at most one
-// bake a frame: trees without an impostor are drawn true at LOD 2 (5 ms), the bake costs
-// 1 - 0.498 ms net, and a budget of 5.502 + `spare` leaves `spare` unspent.
+// Ten trees of ten models with three LODs (true: 2, 1 and 0.5 ms), none cached, planned once
+// with `c` and `budget_ms`: trees without an impostor are drawn true at LOD 2 (5 ms in all).
 struct SpareCase {
   std::unique_ptr<Planner> planner;
   FramePlan plan;
 };
 
-SpareCase plan_with_spare(float spare, float fraction = 0.0f) {
-  Config c = quiet_config();
-  c.max_bakes_per_frame = 1;
-  c.initial_bake_ms = 1.0f;
-  c.spare_true_fraction = fraction;
+SpareCase plan_ten_trees(const Config& c, float budget_ms) {
   SpareCase out{std::make_unique<Planner>(c), {}};
   std::vector<VisibleObject> objs;
   for (std::uint32_t i = 0; i < 10; ++i) {
@@ -905,16 +900,31 @@ SpareCase plan_with_spare(float spare, float fraction = 0.0f) {
     out.planner->cost().observe_true(i, 2, 0.5f);
   }
   RecordingDevice dev;
-  out.plan = out.planner->plan(input(camera_at({0, 0, 0}), objs, 5.502f + spare), dev);
+  out.plan = out.planner->plan(input(camera_at({0, 0, 0}), objs, budget_ms), dev);
   return out;
+}
+
+// At most one bake a frame, costing 1 - 0.498 ms net: a budget of 5.502 + `spare` leaves
+// `spare` unspent.
+SpareCase plan_with_spare(float spare, float fraction = 0.0f) {
+  Config c = quiet_config();
+  c.max_bakes_per_frame = 1;
+  c.initial_bake_ms = 1.0f;
+  c.spare_true_fraction = fraction;
+  return plan_ten_trees(c, 5.502f + spare);
+}
+
+// One bake, the other nine trees at their fallback, and `left` ms carried to the next frame.
+void expect_all_left_carried(const FramePlan& p, float left) {
+  EXPECT_EQ(p.bakes.size(), 1u);
+  EXPECT_EQ(p.spare_true, 0u);
+  EXPECT_EQ(p.fallbacks, 9u);
+  EXPECT_NEAR(p.carry_out_ms, left, 1e-3f);
 }
 
 TEST(ImpostorPlanner, SpareTimeDrawsTheTreesThatGainMostTrue) {
   const SpareCase off = plan_with_spare(2.2f, -1.0f);
-  ASSERT_EQ(off.plan.bakes.size(), 1u);
-  EXPECT_EQ(off.plan.spare_true, 0u);
-  EXPECT_EQ(off.plan.fallbacks, 9u);
-  EXPECT_NEAR(off.plan.carry_out_ms, 2.2f, 1e-3f);
+  expect_all_left_carried(off.plan, 2.2f);
 
   // 2.2 ms: a few trees one or two LODs finer, the most important first, within the budget.
   const SpareCase some = plan_with_spare(2.2f);
@@ -946,6 +956,30 @@ TEST(ImpostorPlanner, SpareTimeDrawsTheTreesThatGainMostTrue) {
     }
   }
   EXPECT_LE(all.plan.planned_ms, all.plan.budget_ms + 1e-4f);
+}
+
+// Bakes cost 3 ms (2.502 net) and up to 64 fit a frame: a budget of 9.002 ms takes one bake
+// and stops at the second, with 1.5 ms left.
+SpareCase plan_blocked(float carry_max_fraction) {
+  Config c = quiet_config();
+  c.initial_bake_ms = 3.0f;
+  c.carry_max_fraction = carry_max_fraction;
+  return plan_ten_trees(c, 9.002f);
+}
+
+TEST(ImpostorPlanner, TimeLeftBeforeABakeThatDoesNotFitIsCarriedNotDrawnTrue) {
+  // The default carry bound (half the budget, 4.5 ms) keeps all 1.5 ms for the next frame,
+  // where the second bake fits; drawing trees true with it would cost that bake.
+  const SpareCase kept = plan_blocked(0.0f);
+  expect_all_left_carried(kept.plan, 1.5f);
+
+  // A bound of 0.05 x 9.002 = 0.45 ms would lose 1.05 ms: that part is spare, enough for
+  // two 0.5 ms steps from LOD 2 to LOD 1; the carry keeps the rest.
+  const SpareCase spent = plan_blocked(0.05f);
+  ASSERT_EQ(spent.plan.bakes.size(), 1u);
+  EXPECT_EQ(spent.plan.spare_true, 2u);
+  EXPECT_NEAR(spent.plan.carry_out_ms, 0.45f, 1e-3f);
+  EXPECT_GT(spent.plan.scene_quality, kept.plan.scene_quality);
 }
 
 // Bakes cost 1 ms and are made only as the budget allows: no floor, no forced bake, no carry.
@@ -1120,14 +1154,15 @@ TEST(ImpostorPlanner, WholeViewDrawnTrueWhenItFits) {
 
 TEST(ImpostorPlanner, ATreeDrawnTrueWithSpareTimeKeepsItsPlaceAgainstAMarginallyBetterOne) {
   // No impostors (no bake fits), ten trees drawn true at LOD 2 (0.5 ms; LOD 1: 1 ms), 0.6 ms
-  // spare: one tree one LOD finer. Frame 1 picks the central tree; frame 2 turns the camera a
-  // little toward its neighbour, now a few per cent more important. spare_true_keep 1.5 keeps
-  // the first; 1 (no bonus) hands the step over.
+  // spare (no carry to keep it for a bake): one tree one LOD finer. Frame 1 picks the central tree;
+  // frame 2 turns the camera a little toward its neighbour, now a few per cent more important.
+  // spare_true_keep 1.5 keeps the first; 1 (no bonus) hands the step over.
   for (const float keep : {0.0f, 1.0f}) {  // 0: the default, 1.5
     Config c = quiet_config();
     c.initial_bake_ms = 1000.0f;
     c.min_bakes_per_frame = -1;
     c.min_bake_fraction = -1.0f;
+    c.carry_max_fraction = -1.0f;
     c.spare_true_keep = keep;
     Planner planner(c);
     std::vector<VisibleObject> objs;
