@@ -654,7 +654,7 @@ void Planner::select_gremm(float free_ms, bool all_true) {
   // Spare is time no bake wants. Where the greedy stopped at a bake that did not fit, what is
   // left carries to the next frame, where that bake fits; only what the carry's bound would
   // lose is spare. Spent on trees drawn true, it cost bakes twice over: the time, and the
-  // fade back to the impostor after (23k x 160 at 20 FPS: 20-30 % fewer bakes, 0.3-0.5 dB
+  // fade back to the impostor after (23k x 160 at 20 FPS: 20-30 % fewer bakes, 0.2-0.5 dB
   // over 4x4 blocks; docs/results.md, twenty-fifth run).
   const float left = std::max(0.0f, free_ms - spent);
   spare_ms_ = blocked ? std::max(0.0f, left - cfg_.carry_max_fraction * plan_.budget_ms) : left;
