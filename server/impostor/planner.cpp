@@ -657,7 +657,7 @@ void Planner::select_gremm(float free_ms, bool all_true) {
   // fade back to the impostor after (23k x 160 at 20 FPS: 20-30 % fewer bakes, 0.2-0.5 dB
   // over 4x4 blocks; docs/results.md, twenty-fifth run).
   const float left = std::max(0.0f, free_ms - spent);
-  spare_ms_ = blocked ? std::max(0.0f, left - cfg_.carry_max_fraction * plan_.budget_ms) : left;
+  spare_ms_ = blocked ? std::max(0.0f, left - max_carry_out_ms()) : left;
 }
 
 // Spare time to true geometry: the free time the bakes left is spent on drawing the objects
@@ -985,11 +985,15 @@ float Planner::carry_in(const FrameInput& in, float budget) const {
   return std::clamp(last_carry_out_, 0.0f, max_carry);
 }
 
+float Planner::max_carry_out_ms() const {
+  return cfg_.carry_max_fraction * plan_.budget_ms;
+}
+
 void Planner::finish_accounting(float charged_overhead) {
   plan_.charged_overhead_ms = charged_overhead;
   plan_.planned_ms = charged_overhead + plan_.est_draw_ms + plan_.est_bake_ms;
   const float left = plan_.budget_ms + plan_.carry_in_ms - plan_.planned_ms;
-  plan_.carry_out_ms = std::clamp(left, 0.0f, cfg_.carry_max_fraction * plan_.budget_ms);
+  plan_.carry_out_ms = std::clamp(left, 0.0f, max_carry_out_ms());
 }
 
 const FramePlan& Planner::plan(const FrameInput& in, Device& dev) {
