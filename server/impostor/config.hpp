@@ -124,9 +124,10 @@ struct Config {
   // run out of bakes worth making, the non-critical objects that gain most quality per
   // millisecond are drawn true (at the LOD with the best gain per millisecond for their size on
   // screen) instead of as impostors, up to this fraction of the unspent time. (Time left
-  // before a bake that does not fit is carried to the next frame instead; only what the
-  // carry's bound would lose is spare.) At a loose target the frame then costs the budget and
-  // looks better, rather than coming early [off: unspent time is only carried]  (default 1)
+  // before a bake that does not fit, where the greedy stops or which it skips as not worth
+  // forcing, is carried to the next frame instead; only what the carry's bound would lose is
+  // spare.) At a loose target the frame then costs the budget and looks better, rather than
+  // coming early [off: unspent time is only carried]                           (default 1)
   float spare_true_fraction = 0;
   // ... and an object drawn true last frame (not critical now) has its gain per millisecond
   // multiplied by this, so the set drawn true does not churn from frame to frame (default 1.5)

@@ -644,7 +644,11 @@ void Planner::select_gremm(float free_ms, bool all_true) {
     }
     // Forced past the budget only for an object that needs it (the thesis's reason: poor
     // quality is worse than a slower frame); the next best ratio may.
-    if (forced && opt.q_new - opt.q_old < cfg_.forced_min_gain) continue;
+    // (A bake it skips still does not fit: the time left waits for it, as below.)
+    if (forced && opt.q_new - opt.q_old < cfg_.forced_min_gain) {
+      blocked = true;
+      continue;
+    }
     chosen_.push_back({opt.work, opt.lod, opt.benefit, time, opt.q_new, forced});
     remaining -= time;
     spent += time;

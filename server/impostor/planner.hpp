@@ -42,9 +42,9 @@
 //   at most carry_max_fraction*budget of it from one frame). Objects on a re-rendered impostor
 //   switch to the new one when it fits them better. Objects with no usable impostor that were not
 //   baked are drawn true at their coarsest LOD (`fallback`). GREMM then spends what the bakes left
-//   of the free time (spare_true_fraction of it; when they stopped at a bake that did not fit,
-//   only what the carry's bound would lose) on drawing the non-critical objects in view that
-//   gain most quality per millisecond true (at their best LOD) instead of as impostors
+//   of the free time (spare_true_fraction of it; when they stopped at, or skipped, a bake that
+//   did not fit, only what the carry's bound would lose) on drawing the non-critical objects in
+//   view that gain most quality per millisecond true (at their best LOD) instead of as impostors
 //   (`spare_true`; those drawn so last frame get a spare_true_keep bonus against churn). Before any
 //   of that, when drawing every non-critical object in view true at LOD 0 costs at most
 //   all_true_fraction of the free time (all of it while the last frame was so), the frame draws

@@ -982,6 +982,29 @@ TEST(ImpostorPlanner, TimeLeftBeforeABakeThatDoesNotFitIsCarriedNotDrawnTrue) {
   EXPECT_GT(spent.plan.scene_quality, kept.plan.scene_quality);
 }
 
+TEST(ImpostorPlanner, TimeLeftBeforeABakeNotWorthForcingIsCarriedNotDrawnTrue) {
+  // Ten trees baked in frame 1; the camera then steps 3 m aside, and 1.5 ms is left after the
+  // quads. Every re-bake (3 ms) would be forced past the budget, and none gains
+  // forced_min_gain, so nothing is baked. The bakes still want the time: it waits for the
+  // next frame, where one fits, rather than drawing a tree true (1 ms) now.
+  Config c = quiet_config();
+  c.initial_bake_ms = 3.0f;
+  c.carry_max_fraction = 1.0f;  // the quads are cheap: half this budget would not hold 1.5 ms
+  RecordingDevice dev;
+  Planner planner(c);
+  const auto objs = row_of_ten();
+  ASSERT_EQ(planner.plan(input(camera_at({0, 0, 0}), objs, 100.0f), dev).bakes.size(), 10u);
+  FrameInput next =
+      input(camera_at({3, 0, 0}), objs, 10.0f * planner.cost().quad_ms() + 1.5f, 16.0);
+  next.last_frame_ms = 100.0f;  // frame 1 took all its budget: nothing carried in
+  const FramePlan& p = planner.plan(next, dev);
+  EXPECT_TRUE(p.bakes.empty());
+  EXPECT_EQ(p.spare_true, 0u);
+  EXPECT_EQ(p.impostors, 10u);
+  EXPECT_LT(p.scene_quality, 1.0f);  // a bake had something to gain
+  EXPECT_NEAR(p.carry_out_ms, 1.5f, 1e-3f);
+}
+
 // Bakes cost 1 ms and are made only as the budget allows: no floor, no forced bake, no carry.
 void one_ms_bakes_in_budget(Config& c) {
   c.initial_bake_ms = 1.0f;
