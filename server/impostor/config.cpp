@@ -50,7 +50,7 @@ const std::vector<Field>& fields() {
       {"lod_quality_step", &Config::lod_quality_step, 0.7, false, 1e-3, 1.0},
       {"k_lod_px", &Config::k_lod_px, 128.0, true, 1e-3, 1e9},
       {"critical_threshold", &Config::critical_threshold, 0.7, false, 1e-6, 1.0},
-      {"critical_distance_factor", &Config::critical_distance_factor, 1.25, false, 1.0, 1000.0},
+      {"critical_distance_factor", &Config::critical_distance_factor, 1.6, false, 1.0, 1000.0},
       {"cluster_factor", &Config::cluster_factor, 0.0, true, 1.5, 1000.0},
       {"c1", &Config::c1, 1.0, false, 0.0, kBig},
       {"c2", &Config::c2, 1.0, true, 0.0, kBig},

@@ -209,7 +209,7 @@ TEST(ImpostorPlanner, NeverStarveWhenCriticalObjectsEatTheBudget) {
     c.min_bake_fraction = -1.0f;        // this test is about the bake count rule alone
     RecordingDevice dev;
     Planner planner(c);
-    // Three trees 3 m away (c = sqrt(2^2+4^2) = 4.47, within 1.25c): critical, 30 ms of true
+    // Three trees 3 m away (c = sqrt(2^2+4^2) = 4.47, within 1.6c): critical, 30 ms of true
     // drawing against a 10 ms budget; one far tree without an impostor.
     std::vector<VisibleObject> objs = {tree(0, {3, 0, 0}), tree(1, {-3, 0, 0}), tree(2, {0, 0, 3}),
                                        tree(3, {0, 0, -60}, 1)};
@@ -706,7 +706,7 @@ TEST(ImpostorPlanner, ExtremeCamerasAndDistances) {
     for (int i = 0; i < 3; ++i) {
       const FramePlan& p = planner.plan(input(cam, objs, 16.0f, 16.0 * f++), dev);
       ASSERT_TRUE(finite_plan(p)) << fov;
-      EXPECT_TRUE(p.draws[0].critical);  // camera within 1.25*c of a 1e-6 m tree
+      EXPECT_TRUE(p.draws[0].critical);  // camera within 1.6*c of a 1e-6 m tree
     }
   }
   // Garbage input does not leak NaN either.
