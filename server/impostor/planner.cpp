@@ -356,6 +356,7 @@ float Planner::analyse(const FrameInput& in) {
   // after each block's analysis, while its data is in cache; with the helper, after all of it.
   const bool gremm = cfg_.planner == PlannerKind::gremm;
   if (gremm) begin_candidates();
+  near_.clear();
   double draw_ms = 0.0, unbaked_ms = 0.0;
   const auto post = [&](std::size_t lo, std::size_t hi) {
     for (std::size_t i = lo; i < hi; ++i) {
@@ -373,7 +374,11 @@ float Planner::analyse(const FrameInput& in) {
       }
       draw_ms += static_cast<double>(w.est_ms);
       if (!w.critical && w.fit.id == kNoEntry) unbaked_ms += static_cast<double>(w.est_ms);
-      if (gremm) note_candidate(static_cast<std::uint32_t>(i));
+      if (!w.critical && w.in_view && w.d <= w.c * cfg_.near_true_factor)
+        near_.push_back(
+            static_cast<std::uint32_t>(i));  // a candidate unless promote_near() takes it
+      else if (gremm)
+        note_candidate(static_cast<std::uint32_t>(i));
     }
   };
   if (n >= kParallelObjects && cfg_.planner_threads >= 2 && start_helper()) {
@@ -390,6 +395,43 @@ float Planner::analyse(const FrameInput& in) {
   cache_.add_lookups(tally[1].t);
   plan_.unbaked_draw_ms = static_cast<float>(unbaked_ms);
   return static_cast<float>(draw_ms);
+}
+
+// Near objects (in view, within near_true_factor * c, not critical): an impostor this close is
+// stale again a frame or two after its bake (the perspective aspect, eq 5.12, changes fastest
+// near d = c), so they are drawn true, nearest (in units of c) first, while the free time less
+// the bake floor allows. One not drawn true last frame needs a margin of 5 % of the budget
+// more, so a frame on the edge does not switch trees back and forth. The rest are candidates
+// as usual.
+float Planner::promote_near(float room, float floor_ms) {
+  if (near_.empty()) return 0.0f;
+  const auto rel = [this](std::uint32_t wi) { return work_[wi].d / std::max(work_[wi].c, 1e-6f); };
+  std::sort(near_.begin(), near_.end(),
+            [&](std::uint32_t a, std::uint32_t b) { return rel(a) < rel(b); });
+  const float margin = 0.05f * plan_.budget_ms;
+  const bool gremm = cfg_.planner == PlannerKind::gremm;
+  float added = 0.0f;
+  for (std::uint32_t wi : near_) {
+    Work& w = work_[wi];
+    const ObjState* st = state_of(w.o->object);
+    const bool was_true = st && st->last_frame + 1 == frame_ &&
+                          st->cur.kind == Kind::true_geometry && st->cur.lod == 0;
+    const float before = w.est_ms;
+    w.critical = true;
+    estimate_draw(w, st);
+    const float extra = w.est_ms - before;
+    if (extra <= room - (was_true ? 0.0f : floor_ms + margin)) {
+      room -= extra;
+      added += extra;
+      if (w.fit.id == kNoEntry)
+        plan_.unbaked_draw_ms = std::max(0.0f, plan_.unbaked_draw_ms - before);
+      continue;
+    }
+    w.critical = false;
+    w.est_ms = before;
+    if (gremm) note_candidate(wi);
+  }
+  return added;
 }
 
 bool Planner::start_helper() {
@@ -1032,9 +1074,11 @@ const FramePlan& Planner::plan(const FrameInput& in, Device& dev) {
   plan_.budget_ms = budget;
   plan_.carry_in_ms = carry_in(in, budget);
 
-  const float draw_ms = analyse(in);
+  float draw_ms = analyse(in);
   const float analysis_ms = ms_since(t0);
   const float charged = cfg_.ignore_overhead ? 0.0f : analysis_ms + tail_ema_ms_;
+  draw_ms += promote_near(budget + plan_.carry_in_ms - charged - draw_ms,
+                          std::max(0.0f, cfg_.min_bake_fraction) * budget);
   plan_.free_ms = budget + plan_.carry_in_ms - charged - draw_ms;
   plan_.floor_bound = budget - charged - draw_ms < 0.0f;
 

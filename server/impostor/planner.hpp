@@ -18,7 +18,10 @@
 //   the camera inside/on their cylinder or within critical_distance_factor*c, are CRITICAL and
 //   drawn true at LOD 0; every other object is matched to its best cached impostor (cache.hpp;
 //   an object outside both the view and the secondary view keeps the impostor it showed, with
-//   its quality re-evaluated, instead of searching);
+//   its quality re-evaluated, instead of searching); NEAR objects, in view within
+//   near_true_factor*c, are drawn true as well, nearest first, while the free time less the bake
+//   floor holds them (promote_near(); one drawn true last frame keeps its place without the
+//   floor);
 //   free time = budget + carried time - planner overhead (measured with steady_clock) -
 //   estimated draw time; candidates = per impostor in use the object with the largest
 //   (1-q)*tau and (Config::worst_weight) its lowest-quality user, plus every object with no
@@ -189,6 +192,9 @@ class Planner {
   class Helper;
 
   float analyse(const FrameInput& in);  // returns the estimated draw time
+  // Near objects to true geometry while the free time allows (for one not drawn so last frame,
+  // after `floor_ms` for bakes); returns what that adds to the draws.
+  float promote_near(float room, float floor_ms);
   // Reads only (the cache, per-object state): runs on two threads at once for large frames.
   void analyse_one(const VisibleObject& o, Work& w, LookupTally& tally) const;
   void estimate_draw(Work& w, const ObjState* st) const;
@@ -269,6 +275,7 @@ class Planner {
   std::vector<Work> work_;
   std::vector<Option> options_;
   std::vector<std::uint32_t> unbaked_;  // GREMM: work indices of objects with no impostor
+  std::vector<std::uint32_t> near_;     // in view within near_true_factor*c (promote_near())
   struct Serving {
     std::uint32_t index = 0;  // into unbaked_
     float quality = 0.0f;     // what the new impostor gives that object (< 0: the baked one)

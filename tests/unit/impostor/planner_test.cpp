@@ -209,7 +209,7 @@ TEST(ImpostorPlanner, NeverStarveWhenCriticalObjectsEatTheBudget) {
     c.min_bake_fraction = -1.0f;        // this test is about the bake count rule alone
     RecordingDevice dev;
     Planner planner(c);
-    // Three trees 3 m away (c = sqrt(2^2+4^2) = 4.47, within 1.6c): critical, 30 ms of true
+    // Three trees 3 m away (c = sqrt(2^2+4^2) = 4.47, within 1.25c): critical, 30 ms of true
     // drawing against a 10 ms budget; one far tree without an impostor.
     std::vector<VisibleObject> objs = {tree(0, {3, 0, 0}), tree(1, {-3, 0, 0}), tree(2, {0, 0, 3}),
                                        tree(3, {0, 0, -60}, 1)};
@@ -706,7 +706,7 @@ TEST(ImpostorPlanner, ExtremeCamerasAndDistances) {
     for (int i = 0; i < 3; ++i) {
       const FramePlan& p = planner.plan(input(cam, objs, 16.0f, 16.0 * f++), dev);
       ASSERT_TRUE(finite_plan(p)) << fov;
-      EXPECT_TRUE(p.draws[0].critical);  // camera within 1.6*c of a 1e-6 m tree
+      EXPECT_TRUE(p.draws[0].critical);  // camera within 1.25*c of a 1e-6 m tree
     }
   }
   // Garbage input does not leak NaN either.
@@ -1003,6 +1003,70 @@ TEST(ImpostorPlanner, TimeLeftBeforeABakeNotWorthForcingIsCarriedNotDrawnTrue) {
   EXPECT_EQ(p.impostors, 10u);
   EXPECT_LT(p.scene_quality, 1.0f);  // a bake had something to gain
   EXPECT_NEAR(p.carry_out_ms, 1.5f, 1e-3f);
+}
+
+// A tree 1.5 c ahead (c = 4.47; near, not critical: critical_threshold 1 leaves the distance
+// alone to decide) and a far one, both of a model with three LODs (true: 2, 1 and 0.5 ms),
+// neither cached: drawing the near one true at LOD 0 adds 1.5 ms to its fallback's 0.5.
+struct NearCase {
+  std::unique_ptr<Planner> planner;
+  std::vector<VisibleObject> objs;
+  RecordingDevice dev;
+};
+NearCase near_case(float near_true_factor) {
+  Config c = quiet_config();
+  c.critical_threshold = 1.0f;
+  c.near_true_factor = near_true_factor;
+  NearCase out{std::make_unique<Planner>(c),
+               {tree(0, {0.0f, 0.0f, -6.7f}, 0, 3), tree(1, {3.0f, 0.0f, -60.0f}, 0, 3)},
+               {}};
+  out.planner->cost().observe_true(0, 0, 2.0f);
+  out.planner->cost().observe_true(0, 1, 1.0f);
+  out.planner->cost().observe_true(0, 2, 0.5f);
+  return out;
+}
+
+bool drawn_true_lod0(const FramePlan& p, std::size_t i) {
+  return p.draws[i].critical && p.draws[i].current.kind == Kind::true_geometry &&
+         p.draws[i].current.lod == 0;
+}
+
+TEST(ImpostorPlanner, NearTreesAreDrawnTrueWhileTheFrameAffordsThem) {
+  {  // a loose budget: the near tree true at LOD 0, counted in the draws; the far one not
+    NearCase k = near_case(0.0f);
+    const FramePlan& p = k.planner->plan(input(camera_at({0, 0, 0}), k.objs, 100.0f), k.dev);
+    EXPECT_TRUE(drawn_true_lod0(p, 0));
+    EXPECT_FALSE(p.draws[1].critical);
+    EXPECT_EQ(p.critical, 1u);
+    EXPECT_LE(p.planned_ms, p.budget_ms + 1e-4f);
+  }
+  {  // off: the near tree is planned like any other
+    NearCase k = near_case(-1.0f);
+    const FramePlan& p = k.planner->plan(input(camera_at({0, 0, 0}), k.objs, 100.0f), k.dev);
+    EXPECT_FALSE(p.draws[0].critical);
+    EXPECT_EQ(p.critical, 0u);
+  }
+  {  // 3 ms: 2 free after the two fallbacks, less the bake floor (0.75) and the margin (0.15)
+     // leaves 1.1, short of the 1.5 it adds: not true
+    NearCase k = near_case(0.0f);
+    const FramePlan& p = k.planner->plan(input(camera_at({0, 0, 0}), k.objs, 3.0f), k.dev);
+    EXPECT_FALSE(p.draws[0].critical);
+  }
+  {  // ... but drawn true last frame, it keeps its place while the 1.5 ms fit at all. (Frame 1
+     // baked the far tree: its quad leaves 2.5 - 0.5 - quad = 2.0 free, 1.25 without the floor
+     // and the margin.)
+    NearCase k = near_case(0.0f);
+    ASSERT_TRUE(
+        drawn_true_lod0(k.planner->plan(input(camera_at({0, 0, 0}), k.objs, 100.0f), k.dev), 0));
+    FrameInput next = input(camera_at({0, 0, 0}), k.objs, 2.5f, 16.0);
+    next.last_frame_ms = 100.0f;  // nothing carried in
+    const FramePlan& kept = k.planner->plan(next, k.dev);
+    EXPECT_EQ(kept.draws[1].current.kind, Kind::impostor);
+    EXPECT_TRUE(drawn_true_lod0(kept, 0));
+    FrameInput tight = input(camera_at({0, 0, 0}), k.objs, 1.9f, 32.0);
+    tight.last_frame_ms = 2.5f;
+    EXPECT_FALSE(k.planner->plan(tight, k.dev).draws[0].critical);  // 1.4 free: not even so
+  }
 }
 
 // Bakes cost 1 ms and are made only as the budget allows: no floor, no forced bake, no carry.
