@@ -62,9 +62,9 @@ struct Config {
   // --- critical objects -------------------------------------------------------------------
   float critical_threshold = 0;        // importance above this -> true geometry (default 0.7)
   float critical_distance_factor = 0;  // camera within factor*c -> true (>= 1) (default 1.25)
-  // Near objects: in view within this * c (>= 1) and not critical, drawn true while the free
-  // time less the bake floor (min_bake_fraction) allows, nearest first. Within about 1.6 c a
-  // bake is stale again a frame or two later (thesis-23k-160's flythrough re-baked such trees
+  // Near objects (GREMM): in view within this * c (>= 1) and not critical, drawn true while
+  // the free time less the bake floor (min_bake_fraction) allows, nearest first. Within about 1.6 c
+  // a bake is stale again a frame or two later (thesis-23k-160's flythrough re-baked such trees
   // every second frame: 18 % of its bakes, for a worse picture than drawing them true;
   // docs/results.md, twenty-sixth run) [off: impostors like the rest]         (default 1.6)
   float near_true_factor = 0;

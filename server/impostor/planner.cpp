@@ -374,10 +374,11 @@ float Planner::analyse(const FrameInput& in) {
       }
       draw_ms += static_cast<double>(w.est_ms);
       if (!w.critical && w.fit.id == kNoEntry) unbaked_ms += static_cast<double>(w.est_ms);
+      if (!gremm) continue;
+      // A near object is a candidate unless promote_near() takes it.
       if (!w.critical && w.in_view && w.d <= w.c * cfg_.near_true_factor)
-        near_.push_back(
-            static_cast<std::uint32_t>(i));  // a candidate unless promote_near() takes it
-      else if (gremm)
+        near_.push_back(static_cast<std::uint32_t>(i));
+      else
         note_candidate(static_cast<std::uint32_t>(i));
     }
   };
@@ -402,14 +403,14 @@ float Planner::analyse(const FrameInput& in) {
 // near d = c), so they are drawn true, nearest (in units of c) first, while the free time less
 // the bake floor allows. One not drawn true last frame needs a margin of 5 % of the budget
 // more, so a frame on the edge does not switch trees back and forth. The rest are candidates
-// as usual.
+// as usual. GREMM only: the baselines' rules have no budget (threshold, run beside GREMM at its
+// own rate, would be given a budget it does not run at, and every near tree true with it).
 float Planner::promote_near(float room, float floor_ms) {
   if (near_.empty()) return 0.0f;
   const auto rel = [this](std::uint32_t wi) { return work_[wi].d / std::max(work_[wi].c, 1e-6f); };
   std::sort(near_.begin(), near_.end(),
             [&](std::uint32_t a, std::uint32_t b) { return rel(a) < rel(b); });
   const float margin = 0.05f * plan_.budget_ms;
-  const bool gremm = cfg_.planner == PlannerKind::gremm;
   float added = 0.0f;
   for (std::uint32_t wi : near_) {
     Work& w = work_[wi];
@@ -429,7 +430,7 @@ float Planner::promote_near(float room, float floor_ms) {
     }
     w.critical = false;
     w.est_ms = before;
-    if (gremm) note_candidate(wi);
+    note_candidate(wi);
   }
   return added;
 }

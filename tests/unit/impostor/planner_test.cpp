@@ -1013,10 +1013,11 @@ struct NearCase {
   std::vector<VisibleObject> objs;
   RecordingDevice dev;
 };
-NearCase near_case(float near_true_factor) {
+NearCase near_case(float near_true_factor, PlannerKind planner = PlannerKind::gremm) {
   Config c = quiet_config();
   c.critical_threshold = 1.0f;
   c.near_true_factor = near_true_factor;
+  c.planner = planner;
   NearCase out{std::make_unique<Planner>(c),
                {tree(0, {0.0f, 0.0f, -6.7f}, 0, 3), tree(1, {3.0f, 0.0f, -60.0f}, 0, 3)},
                {}};
@@ -1040,8 +1041,11 @@ TEST(ImpostorPlanner, NearTreesAreDrawnTrueWhileTheFrameAffordsThem) {
     EXPECT_EQ(p.critical, 1u);
     EXPECT_LE(p.planned_ms, p.budget_ms + 1e-4f);
   }
-  {  // off: the near tree is planned like any other
-    NearCase k = near_case(-1.0f);
+  // Off, and the baselines (their rules have no budget): planned like any other tree.
+  for (const auto& [factor, planner] :
+       {std::pair{-1.0f, PlannerKind::gremm}, std::pair{0.0f, PlannerKind::threshold},
+        std::pair{0.0f, PlannerKind::roundrobin}}) {
+    NearCase k = near_case(factor, planner);
     const FramePlan& p = k.planner->plan(input(camera_at({0, 0, 0}), k.objs, 100.0f), k.dev);
     EXPECT_FALSE(p.draws[0].critical);
     EXPECT_EQ(p.critical, 0u);
