@@ -18,10 +18,10 @@
 //   the camera inside/on their cylinder or within critical_distance_factor*c, are CRITICAL and
 //   drawn true at LOD 0; every other object is matched to its best cached impostor (cache.hpp;
 //   an object outside both the view and the secondary view keeps the impostor it showed, with
-//   its quality re-evaluated, instead of searching); NEAR objects, in view within
-//   near_true_factor*c, are drawn true as well, nearest first, while the free time less the bake
-//   floor holds them (promote_near(); one drawn true last frame keeps its place without the
-//   floor);
+//   its quality re-evaluated, instead of searching); with GREMM, NEAR objects, in view within
+//   near_true_factor*c, are made critical as well, nearest first, while the free time less the
+//   bake floor holds them (promote_near(); one drawn true last frame keeps its place without
+//   the floor);
 //   free time = budget + carried time - planner overhead (measured with steady_clock) -
 //   estimated draw time; candidates = per impostor in use the object with the largest
 //   (1-q)*tau and (Config::worst_weight) its lowest-quality user, plus every object with no
