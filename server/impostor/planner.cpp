@@ -1078,9 +1078,10 @@ const FramePlan& Planner::plan(const FrameInput& in, Device& dev) {
   float draw_ms = analyse(in);
   const float analysis_ms = ms_since(t0);
   const float charged = cfg_.ignore_overhead ? 0.0f : analysis_ms + tail_ema_ms_;
-  draw_ms += promote_near(budget + plan_.carry_in_ms - charged - draw_ms,
-                          std::max(0.0f, cfg_.min_bake_fraction) * budget);
   plan_.free_ms = budget + plan_.carry_in_ms - charged - draw_ms;
+  const float near_ms = promote_near(plan_.free_ms, cfg_.min_bake_fraction * budget);
+  draw_ms += near_ms;
+  plan_.free_ms -= near_ms;
   plan_.floor_bound = budget - charged - draw_ms < 0.0f;
 
   const auto t_tail = Clock::now();
