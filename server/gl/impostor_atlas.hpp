@@ -5,7 +5,8 @@
 //   class (e.g. 512 px squares), shared by every size class through a buddy allocator: a slot
 //   is a square (class, layer, x, y) aligned to its size; a free layer splits into four, four
 //   free siblings merge back. Never one texture per impostor (thesis 8.5), and never memory
-//   moved between classes. Baking aims a camera from the viewer at the tree's bounding cylinder
+//   moved between classes. Baking aims a camera from BakeInput::eye (the viewer, or the point
+//   ahead of it the planner chose) at the tree's bounding cylinder
 //   with a frustum fitted tightly to its projected extent (one empty texel of padding on every
 //   side), renders with the true-geometry shader into the slot's rectangle, then builds the
 //   slot's own mip chain (down to 4x4) by averaging premultiplied colour (mean alpha = covered

@@ -108,6 +108,13 @@ struct Config {
   // Far trees were left at 0.8 and lower, where threshold 0.1 keeps every tree above 0.9
   // (docs/results.md, 23rd run) [off: the thesis's rank, one candidate per impostor] (default 1)
   float worst_weight = 0;
+  // Bakes lead the camera: an impostor is rendered from where the camera will be (at its
+  // velocity over the last frame) up to this many milliseconds ahead, as far as it can lead
+  // before the impostor, seen from where the camera is, falls to lead_quality. Its error then
+  // falls and rises again instead of only rising, so it stays good about twice as long
+  // [off: rendered from the camera, as the thesis does]                          (default 500)
+  float lead_max_ms = 0;
+  float lead_quality = 0;  // ... the quality a leading bake may start at           (default 0.95)
   float carry_max_fraction = 0;  // carried time bounded by this * frame budget [off] (default 0.5)
   // Time owed by frames that ran over their allotment (measured, see FrameInput::last_frame_ms)
   // is carried up to this * budget, so the mean frame time meets the budget even when the

@@ -39,7 +39,8 @@ struct BakeRequest {
   int lod = 0;
   int size_class = 0;
   int texels = 0;
-  glm::vec3 eye_world{0.0f};              // viewer position
+  glm::vec3 eye_world{0.0f};              // where it is rendered from: the viewer, or with
+                                          // GREMM a little ahead of it (Config::lead_max_ms)
   glm::vec3 target_world{0.0f};           // cylinder centre of the object
   glm::vec3 dir_model{0.0f, 0.0f, 1.0f};  // object->viewer, in model space (what is cached)
   float distance = 0.0f;                  // |eye - target|

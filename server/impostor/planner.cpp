@@ -30,7 +30,10 @@ constexpr std::size_t kParallelObjects = 8192;
 constexpr std::size_t kAnalysisBlock = 256;  // objects per block of the analysis
 constexpr float kHysteresis =
     0.02f;  // keep the displayed impostor unless another is this much better
-constexpr float kMinGain = 0.002f;  // q_new - q_old below this is rounding, not an improvement
+constexpr float kMinGain = 0.002f;
+// Bakes lead the camera (Config::lead_max_ms) while its velocity changed by at most this
+// fraction since the last frame.
+constexpr float kSteadyMotion = 0.25f;  // q_new - q_old below this is rounding, not an improvement
 // served_by() looks at this many objects without an impostor per frame, at most (a few ms)
 constexpr std::size_t kMaxServedScan = std::size_t{1} << 18;
 // The worst-object term of the rank (Config::worst_weight): the soft minimum's sharpness, and
@@ -489,8 +492,11 @@ void Planner::push_options(std::uint32_t wi, float q_old, std::vector<Option>& o
   bool any = false;
   const float res = fresh_res(w);
   const float weight = option_weight(w, q_old);
+  // A bake that leads the camera starts at up to lead_quality of a fresh one (lead_eye()): the
+  // gain counted is what it is worth at least, so a new lead bake never replaces one as good.
+  const float lead_loss = leading() ? 1.0f - cfg_.lead_quality : 0.0f;
   for (int lod = 0; lod < w.lods; ++lod) {
-    const float q_new = new_quality(w, lod, res);
+    const float q_new = std::max(0.0f, new_quality(w, lod, res) - lead_loss);
     const float gain = q_new - q_old, benefit = gain * w.tau;
     if (!(gain > kMinGain) || !(benefit > 0.0f)) continue;
     const float time = cost_.bake_ms(w.o->model, lod) - saved;
@@ -577,6 +583,19 @@ void Planner::note_candidate(std::uint32_t wi) {
   if (w.fit.quality < work_[entry_worst_[idx]].fit.quality) entry_worst_[idx] = wi;
 }
 
+// The impostor a bake for `w` at `lod` rendered from the camera would be, as the cache holds it.
+CacheEntry Planner::fresh_entry(const Work& w, int lod) const {
+  CacheEntry e;
+  e.model = w.o->model;
+  e.dir_model = w.vo;
+  e.distance = w.d;
+  e.lod = lod;
+  e.lod_quality = lod_quality_of(w.o->model, lod);
+  e.size_class = cache_.class_for(w.ri_star);
+  e.texels = cache_.texels_of(e.size_class);
+  return e;
+}
+
 // What a bake for `w` at `lod` saves besides its own draw. The objects of its model with no
 // impostor that view it from within k_dir can use the new impostor, and rematch() gives it to
 // them this frame: they are drawn as quads instead of true at their coarsest LOD. Notes them,
@@ -587,14 +606,7 @@ float Planner::served_by(const Work& w, int lod, std::size_t& scan_left) {
   serving_.clear();
   if (unbaked_.size() > scan_left) return 0.0f;
   scan_left -= unbaked_.size();
-  CacheEntry e;  // the impostor the bake will insert (execute_bakes())
-  e.model = w.o->model;
-  e.dir_model = w.vo;
-  e.distance = w.d;
-  e.lod = lod;
-  e.lod_quality = lod_quality_of(w.o->model, lod);
-  e.size_class = cache_.class_for(w.ri_star);
-  e.texels = cache_.texels_of(e.size_class);
+  const CacheEntry e = fresh_entry(w, lod);  // what the bake will insert (execute_bakes())
   float saved = 0.0f;
   for (std::size_t i = 0; i < unbaked_.size(); ++i) {
     const Work& p = work_[unbaked_[i]];
@@ -876,6 +888,7 @@ void Planner::execute_bakes(Device& dev) {
     ne.lod_quality = lod_quality_of(w.o->model, ch.lod);
     ne.size_class = cache_.class_for(w.ri_star);
     ne.now_ms = now_ms_;
+    const glm::vec3 eye = lead_eye(w, ch.lod, ne.dir_model, ne.distance);
     const auto t_dev = Clock::now();  // the device's time is the bake's, not planning overhead
     const EntryId id = cache_.insert(dev, ne);
     device_ms_ += ms_since(t_dev);
@@ -896,10 +909,10 @@ void Planner::execute_bakes(Device& dev) {
     req.lod = ch.lod;
     req.size_class = e.size_class;
     req.texels = e.texels;
-    req.eye_world = cam_.position;
+    req.eye_world = eye;
     req.target_world = w.o->centre;
     req.dir_model = e.dir_model;
-    req.distance = w.d;
+    req.distance = e.distance;
     req.radius = w.o->radius;
     req.height = w.o->height;
     req.yaw_deg = w.o->yaw_deg;
@@ -924,6 +937,46 @@ void Planner::execute_bakes(Device& dev) {
     w.fit = Fit{id, cache_.quality_of(id, q)};
     w.baked = true;
   }
+}
+
+// Where a bake for `w` at `lod` is rendered from (Config::lead_max_ms): ahead of the camera
+// along its velocity, lead_max_ms or less, so the impostor seen from the camera now keeps about
+// lead_quality of a fresh one. Writes the direction (model space) and distance it is rendered
+// at, which the cache then holds as vr and dr. The camera itself (and the entry as it was) when
+// there is no lead, or no point ahead passes the probes.
+glm::vec3 Planner::lead_eye(const Work& w, int lod, glm::vec3& dir_model, float& distance) const {
+  const auto view_from = [&](glm::vec3 eye, glm::vec3& vo, float& d) {
+    const glm::vec3 to_viewer = eye - w.o->centre;
+    d = glm::length(to_viewer);
+    if (!(d > w.c * cfg_.critical_distance_factor) || !(d < 3.0e38f)) return false;
+    const glm::vec3 v = to_viewer / d;
+    vo = {v.x * w.cos_yaw - v.z * w.sin_yaw, v.y, v.x * w.sin_yaw + v.z * w.cos_yaw};
+    return true;
+  };
+  if (!(glm::dot(lead_step_, lead_step_) > 1e-12f)) return cam_.position;
+  const CacheEntry e = fresh_entry(w, lod);
+  FitQuery probe = query_of(w);
+  const float q_now = cache_.quality_of(e, probe);
+  const float allowed = 1.0f - cfg_.lead_quality;
+  // The loss is about linear in the lead for small steps, and the aspects saturate at 0 past
+  // their tolerance: so the lead is scaled to the loss seen at it until that is about what is
+  // allowed, and halved where it would come too near (a few probes; it only shrinks).
+  float frac = 1.0f;
+  bool found = false;
+  for (int probes = 0; probes < 6 && !found; ++probes) {
+    FitQuery at = probe;
+    if (!view_from(cam_.position + lead_step_ * frac, at.vo, at.distance)) {
+      frac *= 0.5f;
+      continue;
+    }
+    const float loss = q_now - cache_.quality_of(e, at);
+    found = !(loss > 1.1f * allowed);
+    if (!found) frac *= allowed / loss;
+  }
+  if (!found) return cam_.position;
+  const glm::vec3 eye = cam_.position + lead_step_ * frac;
+  if (!view_from(eye, dir_model, distance)) return cam_.position;  // (cannot fail: probed)
+  return eye;
 }
 
 // After the bakes: an object on a re-rendered impostor takes the new one if it fits it better
@@ -1070,6 +1123,19 @@ const FramePlan& Planner::plan(const FrameInput& in, Device& dev) {
     sec_differs_ = sec.position != in.camera.position || sec.forward != in.camera.forward ||
                    sec.up != in.camera.up;
     sec_cam_ = make_frame(sec);
+  }
+  lead_step_ = glm::vec3(0.0f);
+  {  // Bakes lead the camera while it moves steadily (GREMM's: the baselines render from the
+     // camera, as they were published). A jump, a start or a sharp turn has no lead.
+    const glm::vec3 vel = has_prev_ && now_ms_ > prev_now_ms_
+                              ? (in.camera.position - prev_camera_.position) /
+                                    static_cast<float>(now_ms_ - prev_now_ms_)
+                              : glm::vec3(0.0f);
+    const glm::vec3 change = vel - last_velocity_;
+    if (cfg_.planner == PlannerKind::gremm && cfg_.lead_max_ms > 0.0f && finite3(vel) &&
+        glm::dot(change, change) <= kSteadyMotion * kSteadyMotion * glm::dot(vel, vel))
+      lead_step_ = vel * cfg_.lead_max_ms;
+    last_velocity_ = finite3(vel) ? vel : glm::vec3(0.0f);
   }
   const float budget = std::isfinite(in.budget_ms) ? std::clamp(in.budget_ms, 0.0f, 1e6f) : 0.0f;
   plan_.budget_ms = budget;

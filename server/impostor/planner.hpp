@@ -34,7 +34,10 @@
 //   a bake also saves the true draws of the objects of its model with no impostor that view it
 //   within k_dir (they get the new impostor this frame), and their own options are then worth
 //   only what they add to that impostor's quality for them (so an empty cache fills in a frame
-//   or two rather than drawing most trees true for many);
+//   or two rather than drawing most trees true for many); with GREMM, while the camera moves
+//   steadily, a bake is rendered from a point ahead of it on its path, up to lead_max_ms ahead
+//   and no farther than keeps the impostor at lead_quality seen from the camera now (lead_eye():
+//   its error then falls and rises again, so it lasts longer), and q_new counts that start;
 //   at least min_bakes_per_frame bakes even if nothing fits (for options that gain at least
 //   forced_min_gain: objects that need one), and up to min_bake_fraction*budget of bake time while
 //   objects lack an impostor (never starve; that floor is capped by those objects' draw time);
@@ -219,6 +222,9 @@ class Planner {
   float new_quality(const Work& w, int lod, float res) const;
   float fresh_res(const Work& w) const;
   void execute_bakes(Device& dev);
+  bool leading() const { return glm::dot(lead_step_, lead_step_) > 0.0f; }
+  CacheEntry fresh_entry(const Work& w, int lod) const;
+  glm::vec3 lead_eye(const Work& w, int lod, glm::vec3& dir_model, float& distance) const;
   void rematch(Work& w) const;
   void begin_candidates();
   void note_candidate(std::uint32_t wi);
@@ -248,6 +254,8 @@ class Planner {
   std::uint64_t frame_ = 0;
   CameraFrame cam_;
   CameraFrame sec_cam_;
+  glm::vec3 lead_step_{0.0f};      // where the camera goes in lead_max_ms at its velocity
+  glm::vec3 last_velocity_{0.0f};  // the camera's, metres per millisecond, over the last frame
   bool sec_differs_ = false;
   Camera prev_camera_;
   bool has_prev_ = false;

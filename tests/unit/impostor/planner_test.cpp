@@ -1073,6 +1073,99 @@ TEST(ImpostorPlanner, NearTreesAreDrawnTrueWhileTheFrameAffordsThem) {
   }
 }
 
+// A tree (radius 2, height 8: c = 4.47) 50 m ahead, first seen in frame 3 of a camera moving
+// along +x at 10 m/s (0.5 m per 50 ms frame: x = -1, -0.5, 0 at t = 0, 50, 100); `x3` moves
+// the third position. Returns frame 3's plan, and keeps the planner for a frame 4.
+struct LeadCase {
+  RecordingDevice dev;
+  std::unique_ptr<Planner> planner;
+  std::vector<VisibleObject> objs{tree(0, {0.0f, 0.0f, -50.0f})};
+  const FramePlan* p3 = nullptr;
+};
+std::unique_ptr<LeadCase> lead_case(Config c, float x3 = 0.0f) {
+  auto k = std::make_unique<LeadCase>();
+  k->planner = std::make_unique<Planner>(c);
+  const std::vector<VisibleObject> none;
+  k->planner->plan(input(camera_at({-1.0f, 0, 0}), none, 50.0f, 0.0), k->dev);
+  k->planner->plan(input(camera_at({-0.5f, 0, 0}), none, 50.0f, 50.0), k->dev);
+  k->p3 = &k->planner->plan(input(camera_at({x3, 0, 0}), k->objs, 50.0f, 100.0), k->dev);
+  return k;
+}
+
+TEST(ImpostorPlanner, BakesLeadASteadilyMovingCamera) {
+  // Defaults: the lead is at most 500 ms (5 m) and may start the impostor at 0.95. Aspects,
+  // from the camera: direction 1 - angle/20 degrees, weight 1 of 3 (LOD and resolution are 1,
+  // the perspective changes by 0.0004 at most here). 5 m ahead is 5.71 degrees off, a loss of
+  // 0.095: the lead is scaled by 0.05/0.095 to 2.62 m, 3.0 degrees, 0.050.
+  Config c = quiet_config();
+  c.spare_true_fraction = -1.0f;  // (the budget would draw it true in frame 4)
+  std::unique_ptr<LeadCase> k = lead_case(c);
+  const FramePlan& p = *k->p3;
+  ASSERT_EQ(p.bakes.size(), 1u);
+  const BakeRequest& r = p.bakes[0].request;
+  EXPECT_NEAR(r.eye_world.x, 2.62f, 0.03f);
+  EXPECT_FLOAT_EQ(r.eye_world.y, 0.0f);
+  EXPECT_FLOAT_EQ(r.eye_world.z, 0.0f);
+  EXPECT_NEAR(r.distance, glm::length(r.eye_world - glm::vec3(0, 0, -50)), 1e-3f);
+  EXPECT_NEAR(p.draws[0].quality, 0.95f, 0.003f);
+  // Frame 4, 0.5 m on: nearer the point it was rendered from, so better (2.4 degrees off),
+  // and not re-baked (a new lead bake would start no better).
+  const FramePlan& p4 =
+      k->planner->plan(input(camera_at({0.5f, 0, 0}), k->objs, 50.0f, 150.0), k->dev);
+  EXPECT_TRUE(p4.bakes.empty());
+  EXPECT_NEAR(p4.draws[0].quality, 1.0f - 2.42f / 20.0f / 3.0f, 0.003f);
+  // With 2 degrees tolerated, 5 m ahead is unusable (quality 0): the lead is scaled by 0.05 to
+  // 0.25 m, 0.29 degrees, a loss of 0.048.
+  c.k_dir_deg = 2.0f;
+  std::unique_ptr<LeadCase> narrow = lead_case(c);
+  ASSERT_EQ(narrow->p3->bakes.size(), 1u);
+  EXPECT_NEAR(narrow->p3->bakes[0].request.eye_world.x, 0.25f, 0.005f);
+  EXPECT_NEAR(narrow->p3->draws[0].quality, 1.0f - 0.286f / 2.0f / 3.0f, 0.003f);
+}
+
+TEST(ImpostorPlanner, ALeadTowardsATreeStopsShortOfIt) {
+  // A tree 3 m tall of radius 1 (c = 1.80) 6 m ahead on the path: neither critical nor near
+  // (1.6 c = 2.88). Only the perspective aspect changes, weight 0.5 of 3, 0 once its error
+  // reaches 1 m. 5 m on would be within the critical distance (1.25 c = 2.25): halved, 2.5 m;
+  // there the perspective is lost (0.167); scaled by 0.05/0.167, 0.75 m, a loss of 0.028.
+  Config c = quiet_config();
+  c.spare_true_fraction = -1.0f;
+  auto k = std::make_unique<LeadCase>();
+  k->planner = std::make_unique<Planner>(c);
+  std::vector<VisibleObject> none, ahead{tree(0, {6.0f, 0.0f, 0.0f})};
+  ahead[0].radius = 1.0f;
+  ahead[0].height = 3.0f;
+  const glm::vec3 fwd(1, 0, 0);
+  k->planner->plan(input(camera_at({-1.0f, 0, 0}, fwd), none, 50.0f, 0.0), k->dev);
+  k->planner->plan(input(camera_at({-0.5f, 0, 0}, fwd), none, 50.0f, 50.0), k->dev);
+  const FramePlan& p =
+      k->planner->plan(input(camera_at({0, 0, 0}, fwd), ahead, 50.0f, 100.0), k->dev);
+  EXPECT_FALSE(p.draws[0].critical);
+  ASSERT_EQ(p.bakes.size(), 1u);
+  EXPECT_NEAR(p.bakes[0].request.eye_world.x, 0.75f, 0.005f);
+  EXPECT_NEAR(p.draws[0].quality, 0.972f, 0.002f);
+}
+
+TEST(ImpostorPlanner, NoLeadWithoutSteadyMotionNorForTheBaselines) {
+  const auto eye_of = [](const LeadCase& k) {
+    EXPECT_EQ(k.p3->bakes.size(), 1u);
+    return k.p3->bakes.empty() ? glm::vec3(99.0f) : k.p3->bakes[0].request.eye_world;
+  };
+  const glm::vec3 camera(0.0f);
+  // A jump (5.5 m in a frame after 0.5 m: no steady velocity), still camera, lead off.
+  EXPECT_EQ(eye_of(*lead_case(quiet_config(), 5.0f)), glm::vec3(5.0f, 0, 0));
+  EXPECT_EQ(eye_of(*lead_case(quiet_config(), -0.5f)), glm::vec3(-0.5f, 0, 0));
+  Config off = quiet_config();
+  off.lead_max_ms = -1.0f;
+  EXPECT_EQ(eye_of(*lead_case(off)), camera);
+  // The baselines render from the camera, as published.
+  for (PlannerKind kind : {PlannerKind::threshold, PlannerKind::roundrobin}) {
+    Config c = quiet_config();
+    c.planner = kind;
+    EXPECT_EQ(eye_of(*lead_case(c)), camera);
+  }
+}
+
 // Bakes cost 1 ms and are made only as the budget allows: no floor, no forced bake, no carry.
 void one_ms_bakes_in_budget(Config& c) {
   c.initial_bake_ms = 1.0f;
