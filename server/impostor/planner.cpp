@@ -30,10 +30,10 @@ constexpr std::size_t kParallelObjects = 8192;
 constexpr std::size_t kAnalysisBlock = 256;  // objects per block of the analysis
 constexpr float kHysteresis =
     0.02f;  // keep the displayed impostor unless another is this much better
-constexpr float kMinGain = 0.002f;
+constexpr float kMinGain = 0.002f;  // q_new - q_old below this is rounding, not an improvement
 // Bakes lead the camera (Config::lead_max_ms) while its velocity changed by at most this
 // fraction since the last frame.
-constexpr float kSteadyMotion = 0.25f;  // q_new - q_old below this is rounding, not an improvement
+constexpr float kSteadyMotion = 0.25f;
 // served_by() looks at this many objects without an impostor per frame, at most (a few ms)
 constexpr std::size_t kMaxServedScan = std::size_t{1} << 18;
 // The worst-object term of the rank (Config::worst_weight): the soft minimum's sharpness, and
@@ -494,6 +494,8 @@ void Planner::push_options(std::uint32_t wi, float q_old, std::vector<Option>& o
   const float weight = option_weight(w, q_old);
   // A bake that leads the camera starts at up to lead_quality of a fresh one (lead_eye()): the
   // gain counted is what it is worth at least, so a new lead bake never replaces one as good.
+  // (While the camera leads, every option is counted so, the few that lead_eye() finds no
+  // point ahead for too: their gain is then understated by 1 - lead_quality.)
   const float lead_loss = leading() ? 1.0f - cfg_.lead_quality : 0.0f;
   for (int lod = 0; lod < w.lods; ++lod) {
     const float q_new = std::max(0.0f, new_quality(w, lod, res) - lead_loss);
@@ -953,7 +955,7 @@ glm::vec3 Planner::lead_eye(const Work& w, int lod, glm::vec3& dir_model, float&
     vo = {v.x * w.cos_yaw - v.z * w.sin_yaw, v.y, v.x * w.sin_yaw + v.z * w.cos_yaw};
     return true;
   };
-  if (!(glm::dot(lead_step_, lead_step_) > 1e-12f)) return cam_.position;
+  if (!leading()) return cam_.position;
   const CacheEntry e = fresh_entry(w, lod);
   FitQuery probe = query_of(w);
   const float q_now = cache_.quality_of(e, probe);
@@ -1133,7 +1135,8 @@ const FramePlan& Planner::plan(const FrameInput& in, Device& dev) {
                               : glm::vec3(0.0f);
     const glm::vec3 change = vel - last_velocity_;
     if (cfg_.planner == PlannerKind::gremm && cfg_.lead_max_ms > 0.0f && finite3(vel) &&
-        glm::dot(change, change) <= kSteadyMotion * kSteadyMotion * glm::dot(vel, vel))
+        glm::dot(change, change) <= kSteadyMotion * kSteadyMotion * glm::dot(vel, vel) &&
+        finite3(vel * cfg_.lead_max_ms))
       lead_step_ = vel * cfg_.lead_max_ms;
     last_velocity_ = finite3(vel) ? vel : glm::vec3(0.0f);
   }

@@ -1164,6 +1164,19 @@ TEST(ImpostorPlanner, NoLeadWithoutSteadyMotionNorForTheBaselines) {
     c.planner = kind;
     EXPECT_EQ(eye_of(*lead_case(c)), camera);
   }
+  // Absurd steady speeds: 1e28 m/ms (no point ahead keeps the impostor usable within the
+  // probes) and 1e36 m/ms (the lead overflows): the camera, and nothing non-finite.
+  for (float step : {1e30f, 1e38f}) {
+    RecordingDevice dev;
+    Planner planner(quiet_config());
+    const std::vector<VisibleObject> none, objs{tree(0, {0.0f, 0.0f, -50.0f})};
+    planner.plan(input(camera_at({-step, 0, 0}), none, 50.0f, 0.0), dev);
+    planner.plan(input(camera_at({-0.5f * step, 0, 0}), none, 50.0f, 50.0), dev);
+    const FramePlan& p = planner.plan(input(camera_at({0, 0, 0}), objs, 50.0f, 100.0), dev);
+    ASSERT_EQ(p.bakes.size(), 1u);
+    EXPECT_EQ(p.bakes[0].request.eye_world, camera);
+    EXPECT_TRUE(finite_plan(p));
+  }
 }
 
 // Bakes cost 1 ms and are made only as the budget allows: no floor, no forced bake, no carry.
