@@ -6,18 +6,17 @@
 //   is a square (class, layer, x, y) aligned to its size; a free layer splits into four, four
 //   free siblings merge back. Never one texture per impostor (thesis 8.5), and never memory
 //   moved between classes. Baking aims a camera from BakeInput::eye (the viewer, or the point
-//   ahead of it the planner chose) at the tree's bounding cylinder
-//   with a frustum fitted tightly to its projected extent (one empty texel of padding on every
-//   side), renders with the true-geometry shader into the slot's rectangle, then builds the
-//   slot's own mip chain (down to 4x4) by averaging premultiplied colour (mean alpha = covered
-//   fraction, so coverage survives minification). Drawing is one instanced call, front to back,
-//   alpha-tested with screen-door dither; samples are clamped inside the slot (no bleeding).
-//   Each quad is drawn as an octagon: the square less the corners that the baked tree does not
-//   reach (octagon_cuts of its projected hull points), so the rasteriser does not shade the
-//   empty corners only to discard them (fill is what impostors cost on a software rasteriser).
-//   MEMORY: bytes() is everything held (array with mips, bake depth buffer). The array grows by
-//   doubling while it fits under max_bytes and never exceeds it, or is created full at init
-//   (initial_layers = kFillCap) and never grows.
+//   ahead of it the planner chose) at the tree's bounding cylinder with a frustum fitted
+//   tightly to its projected extent (one empty texel of padding on every side), renders with the
+//   true-geometry shader into the slot's rectangle, then builds the slot's own mip chain (down to
+//   4x4) by averaging premultiplied colour (mean alpha = covered fraction, so coverage survives
+//   minification). Drawing is one instanced call, front to back, alpha-tested with screen-door
+//   dither; samples are clamped inside the slot (no bleeding). Each quad is drawn as an octagon:
+//   the square less the corners that the baked tree does not reach (octagon_cuts of its projected
+//   hull points), so the rasteriser does not shade the empty corners only to discard them (fill is
+//   what impostors cost on a software rasteriser). MEMORY: bytes() is everything held (array with
+//   mips, bake depth buffer). The array grows by doubling while it fits under max_bytes and never
+//   exceeds it, or is created full at init (initial_layers = kFillCap) and never grows.
 // USAGE
 //   ImpostorAtlas atlas; atlas.init({{32, 64, 128, 256, 512}, 0, 2048, 64 << 20}, err);
 //   if (!atlas.has_room(2)) ...                                   // allocate(2) would fail
