@@ -45,6 +45,12 @@ bool finite3(glm::vec3 v) {
   return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
 }
 
+// world_to_model (geometry.hpp) with the rotation's cosine and sine given: the analysis caches
+// them per object rather than take the trigonometry again every frame.
+glm::vec3 to_model(glm::vec3 v, float cs, float sn) {
+  return {v.x * cs - v.z * sn, v.y, v.x * sn + v.z * cs};
+}
+
 float finite_or(float v, float fallback) {
   return std::isfinite(v) ? v : fallback;
 }
@@ -251,8 +257,7 @@ void Planner::analyse_one(const VisibleObject& o, Work& w, LookupTally& tally) c
   const bool cached = st && st->yaw_valid && st->yaw == yaw;
   w.cos_yaw = cached ? st->cs : std::cos(glm::radians(yaw));
   w.sin_yaw = cached ? st->sn : std::sin(glm::radians(yaw));
-  const float cs = w.cos_yaw, sn = w.sin_yaw;
-  w.vo = {vo_world.x * cs - vo_world.z * sn, vo_world.y, vo_world.x * sn + vo_world.z * cs};
+  w.vo = to_model(vo_world, w.cos_yaw, w.sin_yaw);
   // c and the primary view's vector to the object are known already (-to_viewer is exact).
   const float g1 = view_importance_from(cfg_, cam_, cyl, w.c, -to_viewer);
   const float g2 =
@@ -951,8 +956,7 @@ glm::vec3 Planner::lead_eye(const Work& w, int lod, glm::vec3& dir_model, float&
     const glm::vec3 to_viewer = eye - w.o->centre;
     d = glm::length(to_viewer);
     if (!(d > w.c * cfg_.critical_distance_factor) || !(d < 3.0e38f)) return false;
-    const glm::vec3 v = to_viewer / d;
-    vo = {v.x * w.cos_yaw - v.z * w.sin_yaw, v.y, v.x * w.sin_yaw + v.z * w.cos_yaw};
+    vo = to_model(to_viewer / d, w.cos_yaw, w.sin_yaw);
     return true;
   };
   if (!leading()) return cam_.position;
@@ -964,21 +968,22 @@ glm::vec3 Planner::lead_eye(const Work& w, int lod, glm::vec3& dir_model, float&
   // their tolerance: so the lead is scaled to the loss seen at it until that is about what is
   // allowed, and halved where it would come too near (a few probes; it only shrinks).
   float frac = 1.0f;
-  bool found = false;
-  for (int probes = 0; probes < 6 && !found; ++probes) {
+  for (int probes = 0; probes < 6; ++probes) {
+    const glm::vec3 eye = cam_.position + lead_step_ * frac;
     FitQuery at = probe;
-    if (!view_from(cam_.position + lead_step_ * frac, at.vo, at.distance)) {
+    if (!view_from(eye, at.vo, at.distance)) {
       frac *= 0.5f;
       continue;
     }
     const float loss = q_now - cache_.quality_of(e, at);
-    found = !(loss > 1.1f * allowed);
-    if (!found) frac *= allowed / loss;
+    if (!(loss > 1.1f * allowed)) {  // the point ahead, probed: its view is the entry's
+      dir_model = at.vo;
+      distance = at.distance;
+      return eye;
+    }
+    frac *= allowed / loss;
   }
-  if (!found) return cam_.position;
-  const glm::vec3 eye = cam_.position + lead_step_ * frac;
-  if (!view_from(eye, dir_model, distance)) return cam_.position;  // (cannot fail: probed)
-  return eye;
+  return cam_.position;
 }
 
 // After the bakes: an object on a re-rendered impostor takes the new one if it fits it better
