@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <glm/geometric.hpp>
@@ -1074,21 +1075,26 @@ TEST(ImpostorPlanner, NearTreesAreDrawnTrueWhileTheFrameAffordsThem) {
 }
 
 // A tree (radius 2, height 8: c = 4.47) 50 m ahead, first seen in frame 3 of a camera moving
-// along +x at 10 m/s (0.5 m per 50 ms frame: x = -1, -0.5, 0 at t = 0, 50, 100); `x3` moves
-// the third position. Returns frame 3's plan, and keeps the planner for a frame 4.
+// along +x at 10 m/s (0.5 m per 50 ms frame: x = -1, -0.5, 0 at t = 0, 50, 100); `xs` moves the
+// three positions, `objs` and `forward` change the scene and the view. Returns frame 3's plan,
+// and keeps the planner for a frame 4.
 struct LeadCase {
   RecordingDevice dev;
   std::unique_ptr<Planner> planner;
-  std::vector<VisibleObject> objs{tree(0, {0.0f, 0.0f, -50.0f})};
+  std::vector<VisibleObject> objs;
   const FramePlan* p3 = nullptr;
 };
-std::unique_ptr<LeadCase> lead_case(Config c, float x3 = 0.0f) {
+std::unique_ptr<LeadCase> lead_case(Config c, std::array<float, 3> xs = {-1.0f, -0.5f, 0.0f},
+                                    std::vector<VisibleObject> objs = {tree(0, {0, 0, -50})},
+                                    glm::vec3 forward = {0, 0, -1}) {
   auto k = std::make_unique<LeadCase>();
   k->planner = std::make_unique<Planner>(c);
+  k->objs = std::move(objs);
   const std::vector<VisibleObject> none;
-  k->planner->plan(input(camera_at({-1.0f, 0, 0}), none, 50.0f, 0.0), k->dev);
-  k->planner->plan(input(camera_at({-0.5f, 0, 0}), none, 50.0f, 50.0), k->dev);
-  k->p3 = &k->planner->plan(input(camera_at({x3, 0, 0}), k->objs, 50.0f, 100.0), k->dev);
+  k->planner->plan(input(camera_at({xs[0], 0, 0}, forward), none, 50.0f, 0.0), k->dev);
+  k->planner->plan(input(camera_at({xs[1], 0, 0}, forward), none, 50.0f, 50.0), k->dev);
+  k->p3 =
+      &k->planner->plan(input(camera_at({xs[2], 0, 0}, forward), k->objs, 50.0f, 100.0), k->dev);
   return k;
 }
 
@@ -1130,16 +1136,11 @@ TEST(ImpostorPlanner, ALeadTowardsATreeStopsShortOfIt) {
   // there the perspective is lost (0.167); scaled by 0.05/0.167, 0.75 m, a loss of 0.028.
   Config c = quiet_config();
   c.spare_true_fraction = -1.0f;
-  auto k = std::make_unique<LeadCase>();
-  k->planner = std::make_unique<Planner>(c);
-  std::vector<VisibleObject> none, ahead{tree(0, {6.0f, 0.0f, 0.0f})};
+  std::vector<VisibleObject> ahead{tree(0, {6.0f, 0.0f, 0.0f})};
   ahead[0].radius = 1.0f;
   ahead[0].height = 3.0f;
-  const glm::vec3 fwd(1, 0, 0);
-  k->planner->plan(input(camera_at({-1.0f, 0, 0}, fwd), none, 50.0f, 0.0), k->dev);
-  k->planner->plan(input(camera_at({-0.5f, 0, 0}, fwd), none, 50.0f, 50.0), k->dev);
-  const FramePlan& p =
-      k->planner->plan(input(camera_at({0, 0, 0}, fwd), ahead, 50.0f, 100.0), k->dev);
+  const std::unique_ptr<LeadCase> k = lead_case(c, {-1.0f, -0.5f, 0.0f}, ahead, {1, 0, 0});
+  const FramePlan& p = *k->p3;
   EXPECT_FALSE(p.draws[0].critical);
   ASSERT_EQ(p.bakes.size(), 1u);
   EXPECT_NEAR(p.bakes[0].request.eye_world.x, 0.75f, 0.005f);
@@ -1153,8 +1154,8 @@ TEST(ImpostorPlanner, NoLeadWithoutSteadyMotionNorForTheBaselines) {
   };
   const glm::vec3 camera(0.0f);
   // A jump (5.5 m in a frame after 0.5 m: no steady velocity), still camera, lead off.
-  EXPECT_EQ(eye_of(*lead_case(quiet_config(), 5.0f)), glm::vec3(5.0f, 0, 0));
-  EXPECT_EQ(eye_of(*lead_case(quiet_config(), -0.5f)), glm::vec3(-0.5f, 0, 0));
+  EXPECT_EQ(eye_of(*lead_case(quiet_config(), {-1.0f, -0.5f, 5.0f})), glm::vec3(5.0f, 0, 0));
+  EXPECT_EQ(eye_of(*lead_case(quiet_config(), {-1.0f, -0.5f, -0.5f})), glm::vec3(-0.5f, 0, 0));
   Config off = quiet_config();
   off.lead_max_ms = -1.0f;
   EXPECT_EQ(eye_of(*lead_case(off)), camera);
@@ -1167,15 +1168,9 @@ TEST(ImpostorPlanner, NoLeadWithoutSteadyMotionNorForTheBaselines) {
   // Absurd steady speeds: 1e28 m/ms (no point ahead keeps the impostor usable within the
   // probes) and 1e36 m/ms (the lead overflows): the camera, and nothing non-finite.
   for (float step : {1e30f, 1e38f}) {
-    RecordingDevice dev;
-    Planner planner(quiet_config());
-    const std::vector<VisibleObject> none, objs{tree(0, {0.0f, 0.0f, -50.0f})};
-    planner.plan(input(camera_at({-step, 0, 0}), none, 50.0f, 0.0), dev);
-    planner.plan(input(camera_at({-0.5f * step, 0, 0}), none, 50.0f, 50.0), dev);
-    const FramePlan& p = planner.plan(input(camera_at({0, 0, 0}), objs, 50.0f, 100.0), dev);
-    ASSERT_EQ(p.bakes.size(), 1u);
-    EXPECT_EQ(p.bakes[0].request.eye_world, camera);
-    EXPECT_TRUE(finite_plan(p));
+    const std::unique_ptr<LeadCase> k = lead_case(quiet_config(), {-step, -0.5f * step, 0.0f});
+    EXPECT_EQ(eye_of(*k), camera);
+    EXPECT_TRUE(finite_plan(*k->p3));
   }
 }
 
