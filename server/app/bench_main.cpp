@@ -382,6 +382,8 @@ int run(const Options& o) {
   j["pops"] = or_null(m.pops);
   // The share of frames whose draws and planning alone exceed the budget (FramePlan::floor_bound).
   j["floor_bound_fraction"] = or_null(frames ? double(floor_bound) / double(frames) : 0.0);
+  // The share of frames whose bakes led the camera (FramePlan::leading; GREMM's only).
+  j["lead_fraction"] = or_null(m.frames ? double(m.leading_frames) / double(m.frames) : 0.0);
   j["mean_scene_quality"] = or_null(m.mean_scene_quality);
   j["impostor_renders"] = or_null(m.impostor_renders);
   j["cache"] = imp ? nlohmann::json{{"entries", cs.entries}, {"bytes", cs.bytes},

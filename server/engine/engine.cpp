@@ -375,6 +375,7 @@ FrameStats Engine::render(View& view, const FrameRequest& req, const gl::Framebu
     s.bakes = uint32_t(plan.bakes.size());
     s.critical = plan.critical;
     s.floor_bound = plan.floor_bound;
+    s.leading = plan.leading;
     s.scene_quality = plan.scene_quality;
   }
 

@@ -72,6 +72,7 @@ struct FrameStats {
   uint32_t visible = 0, true_draws = 0, impostors = 0, bakes = 0, critical = 0;
   uint32_t clusters = 0;  // far clusters planned as one object (cluster impostors)
   bool floor_bound = false;  // impostored: FramePlan::floor_bound
+  bool leading = false;      // impostored: FramePlan::leading
   size_t triangles = 0;
   size_t terrain_triangles = 0;  // terrain triangles submitted (the tiles in view)
   float scene_quality = 1.0f;

@@ -12,6 +12,7 @@ void Metrics::observe(const FramePlan& plan) {
   ++r_.frames;
   quality_sum_ += static_cast<double>(plan.scene_quality);
   r_.impostor_renders += plan.bakes.size();
+  r_.leading_frames += plan.leading ? 1u : 0u;
   for (const DrawItem& d : plan.draws) {
     Seen now;
     now.frame = plan.frame;

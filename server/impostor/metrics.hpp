@@ -5,7 +5,8 @@
 //     (18 degrees) in both; failure rate = failures / impostors displayed;
 //   pop: an object drawn as impostors in two consecutive frames, switching between two
 //     impostors whose render directions differ by >= failure_angle_deg;
-//   mean scene quality (eq 5.7 per frame, averaged), impostor renders (bakes).
+//   mean scene quality (eq 5.7 per frame, averaged), impostor renders (bakes), and the frames
+//   whose bakes led the camera (not the thesis's: Config::lead_max_ms).
 // "Consecutive" means plan.frame values that differ by one. Only `current` representations
 // count (a cross-fade's outgoing impostor is not "displayed").
 // Does NOT: measure time or images. Thread-safety: one owner.
@@ -28,6 +29,7 @@ struct MetricsReport {
   std::uint64_t pops = 0;
   double mean_scene_quality = 1.0;
   std::uint64_t impostor_renders = 0;
+  std::uint64_t leading_frames = 0;  // frames whose bakes lead the camera (FramePlan::leading)
 };
 
 class Metrics {

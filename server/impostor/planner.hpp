@@ -149,6 +149,7 @@ struct FramePlan {
   // alone exceed the budget (carry aside): the frame time is set by those floors and the
   // never-starve bakes, and the target is out of the planner's reach this frame.
   bool floor_bound = false;
+  bool leading = false;  // the camera moved steadily: bakes lead it this frame (lead_max_ms)
   float scene_quality = 1.0f;        // eq 5.7
   float quality_min = 1.0f;          // ... its worst object's quality
   float quality_mean = 1.0f;         // ... and the importance-weighted mean

@@ -155,7 +155,8 @@ ServerMetrics::ServerMetrics()
       bake_(time_buckets()),
       draw_(time_buckets()),
       readback_(time_buckets()),
-      latch_wait_(time_buckets()) {}
+      latch_wait_(time_buckets()),
+      scene_quality_({0.5, 0.7, 0.8, 0.85, 0.9, 0.95, 0.98, 1.0}) {}
 
 void ServerMetrics::frame_sent(std::size_t bytes, double frame_s, double render_s, double encode_s,
                                double latency_s) {
@@ -175,6 +176,8 @@ void ServerMetrics::render_parts(const RenderParts& parts) {
   if (parts.draw_s) draw_.observe(*parts.draw_s);
   readback_.observe(parts.readback_s);
   if (parts.floor_bound) ++floor_bound_;
+  if (parts.leading) ++leading_;
+  if (parts.scene_quality) scene_quality_.observe(*parts.scene_quality);
 }
 
 void ServerMetrics::frame_dropped() {
@@ -247,6 +250,10 @@ std::string ServerMetrics::prometheus(int sessions, int capacity) const {
           "Frames rendered whose planned draws alone exceeded the frame budget (the target "
           "frame rate was out of reach there: critical trees and impostors fill the frame).",
           floor_bound_);
+  counter(out, "canopy_frames_leading_total",
+          "Frames rendered while the camera moved steadily, so that their impostors were baked "
+          "ahead of it (impostors.lead_max_ms).",
+          leading_);
   counter(out, "canopy_frames_dropped_total", "Frames replaced by a newer one before sending.", frames_dropped_);
   counter(out, "canopy_bytes_sent_total", "Binary frame bytes written.", bytes_sent_);
   counter(out, "canopy_impostor_cache_bytes", "Impostor cache bytes, all views.", cache_bytes_, "gauge");
@@ -271,6 +278,9 @@ std::string ServerMetrics::prometheus(int sessions, int capacity) const {
   latch_wait_.write(out, "canopy_render_latch_wait_seconds",
                     "Part of render: waiting at the late latch for a camera message that was due "
                     "(latch_wait_ms).");
+  scene_quality_.write(out, "canopy_render_scene_quality",
+                       "Scene quality of impostored frames rendered (GREMM eq 5.7: 1 = as true "
+                       "geometry); the mean is _sum / _count.");
   return out;
 }
 

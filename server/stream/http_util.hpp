@@ -80,6 +80,8 @@ class ServerMetrics {
     std::optional<double> bake_s, draw_s;
     double readback_s = 0.0;
     bool floor_bound = false;  // the plan's draws alone exceeded the budget
+    bool leading = false;      // the plan's bakes lead the camera (impostor::FramePlan::leading)
+    std::optional<double> scene_quality = std::nullopt;  // impostored frames: the plan's (eq 5.7)
   };
   // Render thread, every frame rendered (sent or not). Empty parts are not observed.
   void render_parts(const RenderParts& parts);
@@ -100,10 +102,10 @@ class ServerMetrics {
   mutable std::mutex mu_;
   std::uint64_t frames_sent_ = 0, frames_dropped_ = 0, bytes_sent_ = 0;
   std::uint64_t sessions_total_ = 0, rejected_full_ = 0, rejected_auth_ = 0, protocol_errors_ = 0;
-  std::uint64_t timed_out_ = 0, nonfinite_ = 0, latched_ = 0, floor_bound_ = 0;
+  std::uint64_t timed_out_ = 0, nonfinite_ = 0, latched_ = 0, floor_bound_ = 0, leading_ = 0;
   std::uint64_t cache_bytes_ = 0, cache_entries_ = 0, atlas_bytes_ = 0, budget_bytes_ = 0;
   Histogram frame_, render_, encode_, latency_;
-  Histogram plan_, bake_, draw_, readback_, latch_wait_;
+  Histogram plan_, bake_, draw_, readback_, latch_wait_, scene_quality_;
 };
 
 }  // namespace canopy::stream

@@ -245,6 +245,8 @@ void RenderLoop::render_main() {
     }
     parts.readback_s = ms_between(tr, t1) / 1000.0;
     parts.floor_bound = st.floor_bound;
+    parts.leading = st.leading;
+    if (req.mode == engine::Mode::Impostor) parts.scene_quality = st.scene_quality;
     metrics_.render_parts(parts);
     vit->second.last_frame_ms = float(job.render_ms);
     prev_end = t1;

@@ -141,6 +141,7 @@ TEST(BenchCli, ShortImpostorRunWritesTheWholeReport) {
                           "cache",
                           "reference",
                           "floor_bound_fraction",
+                          "lead_fraction",
                           "host"})
     EXPECT_TRUE(j.contains(key)) << key;
   EXPECT_EQ(j["mode"], "impostor");
@@ -157,6 +158,9 @@ TEST(BenchCli, ShortImpostorRunWritesTheWholeReport) {
   EXPECT_GT(j["impostor_renders"].get<int>(), 0);
   EXPECT_GE(j["floor_bound_fraction"].get<double>(), 0.0);
   EXPECT_LE(j["floor_bound_fraction"].get<double>(), 1.0);
+  // The scripted path moves steadily after its start: GREMM's bakes lead it in some frames.
+  EXPECT_GT(j["lead_fraction"].get<double>(), 0.0);
+  EXPECT_LE(j["lead_fraction"].get<double>(), 1.0);
   if (!j["host"].is_null()) {  // Linux: the machine's CPU shares during the run
     const auto& host = j["host"];
     const double sum = host["own_cpu_fraction"].get<double>() +
@@ -291,6 +295,7 @@ TEST(BenchCli, TrueModeLeavesImpostorFieldsNull) {
   EXPECT_TRUE(j["failure_rate"].is_null());
   EXPECT_TRUE(j["cache"].is_null());
   EXPECT_TRUE(j["floor_bound_fraction"].is_null());
+  EXPECT_TRUE(j["lead_fraction"].is_null());
   EXPECT_EQ(j["frames"], 2);
   EXPECT_GT(j["triangles_per_second"].get<double>(), 0.0);
   fs::remove(report);

@@ -28,10 +28,11 @@ DrawItem true_draw(std::uint32_t object) {
   return d;
 }
 
-FramePlan frame(std::uint64_t id, float quality, std::vector<DrawItem> draws,
-                std::size_t bakes = 0) {
+FramePlan frame(std::uint64_t id, float quality, std::vector<DrawItem> draws, std::size_t bakes = 0,
+                bool leading = false) {
   FramePlan p;
   p.frame = id;
+  p.leading = leading;
   p.scene_quality = quality;
   p.draws = std::move(draws);
   p.bakes.resize(bakes);
@@ -44,10 +45,11 @@ TEST(ImpostorMetrics, HandMadeSequence) {
   // impostor rendered 25 degrees away from the old one (pop), a 10 degree switch (no pop), a
   // gap (frame 6 missing), then errors 25 and 25 in frames 7 and 8 (failure).
   // object 9: true, then errors 30 and 30 as an impostor (failure in frame 3 only).
+  // Frames 1 and 4 bake, frame 4 ahead of the camera.
   m.observe(frame(1, 1.0f, {impostor(7, 1, 0, 0), true_draw(9)}, 2));
   m.observe(frame(2, 0.8f, {impostor(7, 1, 20, 0), impostor(9, 5, 30, 0)}));
   m.observe(frame(3, 0.6f, {impostor(7, 1, 25, 0), impostor(9, 5, 30, 0)}));
-  m.observe(frame(4, 0.9f, {impostor(7, 2, 25, 25)}, 1));
+  m.observe(frame(4, 0.9f, {impostor(7, 2, 25, 25)}, 1, true));
   m.observe(frame(5, 0.7f, {impostor(7, 3, 30, 35)}));
   m.observe(frame(7, 0.5f, {impostor(7, 3, 60, 35)}));
   m.observe(frame(8, 0.5f, {impostor(7, 3, 60, 35)}));
@@ -59,6 +61,7 @@ TEST(ImpostorMetrics, HandMadeSequence) {
   EXPECT_EQ(r.pops, 1u);  // frame 4 (25 >= 18); frame 5 switched only 10
   EXPECT_NEAR(r.mean_scene_quality, 5.0 / 7.0, 1e-6);  // (1+0.8+0.6+0.9+0.7+0.5+0.5)/7
   EXPECT_EQ(r.impostor_renders, 3u);
+  EXPECT_EQ(r.leading_frames, 1u);
 }
 
 TEST(ImpostorMetrics, ThresholdIsConfigurableAndEmptyIsClean) {

@@ -1107,6 +1107,7 @@ TEST(ImpostorPlanner, BakesLeadASteadilyMovingCamera) {
   c.spare_true_fraction = -1.0f;  // (the budget would draw it true in frame 4)
   std::unique_ptr<LeadCase> k = lead_case(c);
   const FramePlan& p = *k->p3;
+  EXPECT_TRUE(p.leading);
   ASSERT_EQ(p.bakes.size(), 1u);
   const BakeRequest& r = p.bakes[0].request;
   EXPECT_NEAR(r.eye_world.x, 2.62f, 0.03f);
@@ -1153,23 +1154,29 @@ TEST(ImpostorPlanner, NoLeadWithoutSteadyMotionNorForTheBaselines) {
     return k.p3->bakes.empty() ? glm::vec3(99.0f) : k.p3->bakes[0].request.eye_world;
   };
   const glm::vec3 camera(0.0f);
+  const auto unled_eye = [&](const LeadCase& k) {
+    EXPECT_FALSE(k.p3->leading);
+    return eye_of(k);
+  };
   // A jump (5.5 m in a frame after 0.5 m: no steady velocity), still camera, lead off.
-  EXPECT_EQ(eye_of(*lead_case(quiet_config(), {-1.0f, -0.5f, 5.0f})), glm::vec3(5.0f, 0, 0));
-  EXPECT_EQ(eye_of(*lead_case(quiet_config(), {-1.0f, -0.5f, -0.5f})), glm::vec3(-0.5f, 0, 0));
+  EXPECT_EQ(unled_eye(*lead_case(quiet_config(), {-1.0f, -0.5f, 5.0f})), glm::vec3(5.0f, 0, 0));
+  EXPECT_EQ(unled_eye(*lead_case(quiet_config(), {-1.0f, -0.5f, -0.5f})), glm::vec3(-0.5f, 0, 0));
   Config off = quiet_config();
   off.lead_max_ms = -1.0f;
-  EXPECT_EQ(eye_of(*lead_case(off)), camera);
+  EXPECT_EQ(unled_eye(*lead_case(off)), camera);
   // The baselines render from the camera, as published.
   for (PlannerKind kind : {PlannerKind::threshold, PlannerKind::roundrobin}) {
     Config c = quiet_config();
     c.planner = kind;
-    EXPECT_EQ(eye_of(*lead_case(c)), camera);
+    EXPECT_EQ(unled_eye(*lead_case(c)), camera);
   }
   // Absurd steady speeds: 1e28 m/ms (no point ahead keeps the impostor usable within the
-  // probes) and 1e36 m/ms (the lead overflows): the camera, and nothing non-finite.
+  // probes; the frame counts as leading, its bake could not) and 1e36 m/ms (the lead
+  // overflows: not leading): the camera, and nothing non-finite.
   for (float step : {1e30f, 1e38f}) {
     const std::unique_ptr<LeadCase> k = lead_case(quiet_config(), {-step, -0.5f * step, 0.0f});
     EXPECT_EQ(eye_of(*k), camera);
+    EXPECT_EQ(k->p3->leading, step == 1e30f);
     EXPECT_TRUE(finite_plan(*k->p3));
   }
 }

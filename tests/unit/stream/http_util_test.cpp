@@ -118,16 +118,24 @@ TEST(ServerMetrics, RenderPartsObserveOnlyWhatIsKnown) {
   untimed.plan_s = 0.002;
   untimed.readback_s = 0.0005;
   untimed.floor_bound = true;
+  timed.leading = true;
+  timed.scene_quality = 0.9;
+  untimed.scene_quality = 0.96;
   m.render_parts(timed);
   m.render_parts(untimed);
   m.latch_waited(0.004);
   const std::string t = m.prometheus(1, 8);
   for (const char* line :
        {"canopy_render_plan_seconds_count 2\n", "canopy_render_readback_seconds_count 2\n",
-        "canopy_frames_floor_bound_total 1\n", "canopy_render_bake_seconds_count 1\n",
-        "canopy_render_draw_seconds_count 1\n", "canopy_render_draw_seconds_sum 0.03",
-        "canopy_render_plan_seconds_sum 0.003", "canopy_render_latch_wait_seconds_count 1\n",
-        "canopy_render_latch_wait_seconds_sum 0.004\n"})
+        "canopy_frames_floor_bound_total 1\n", "canopy_frames_leading_total 1\n",
+        "canopy_render_bake_seconds_count 1\n", "canopy_render_draw_seconds_count 1\n",
+        "canopy_render_draw_seconds_sum 0.03", "canopy_render_plan_seconds_sum 0.003",
+        "canopy_render_latch_wait_seconds_count 1\n",
+        "canopy_render_latch_wait_seconds_sum 0.004\n", "canopy_render_scene_quality_count 2\n",
+        "canopy_render_scene_quality_sum 1.86\n",
+        "canopy_render_scene_quality_bucket{le=\"0.9\"} 1\n",
+        "canopy_render_scene_quality_bucket{le=\"0.95\"} 1\n",
+        "canopy_render_scene_quality_bucket{le=\"0.98\"} 2\n"})
     EXPECT_TRUE(has(t, line)) << line;
 }
 
