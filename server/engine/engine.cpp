@@ -362,6 +362,7 @@ FrameStats Engine::render(View& view, const FrameRequest& req, const gl::Framebu
     in.budget_ms = 1000.0f / std::max(0.1f, req.target_fps);
     in.objects = objects_;
     in.last_frame_ms = req.last_frame_ms;
+    in.camera_ms = req.camera_ms;
     device_->bake_cpu_ms = 0;
     device_->bakes = 0;
     device_->timer = view.timer_.get();

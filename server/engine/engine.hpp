@@ -24,6 +24,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -58,6 +59,9 @@ struct FrameRequest {
   // frustum, impostors chosen for it: the camera moves little within one frame). The time
   // from the newest camera to the finished frame is then the drawing only.
   std::function<bool(scene::Camera&)> refresh_camera;
+  // When `camera` was sampled, on now_ms's clock (absent: at now_ms): the planner's lead takes
+  // the camera's velocity between samples (impostor::FrameInput::camera_ms).
+  std::optional<double> camera_ms = std::nullopt;
 };
 
 struct FrameStats {

@@ -108,13 +108,13 @@ struct Config {
   // Far trees were left at 0.8 and lower, where threshold 0.1 keeps every tree above 0.9
   // (docs/results.md, 23rd run) [off: the thesis's rank, one candidate per impostor] (default 1)
   float worst_weight = 0;
-  // Bakes lead the camera (GREMM; while the camera's velocity changed by at most 25 % since
-  // the last frame): an impostor is rendered from where the camera will be, at that velocity,
-  // up to this many milliseconds ahead, as far as it can lead before the impostor, seen from
-  // where the camera is, falls to lead_quality (nearer where the point would come within the
-  // critical distance). Its error then falls and rises again instead of only rising, so it
-  // stays good about twice as long (docs/results.md, 27th run)
-  // [off: rendered from the camera, as the thesis does]                          (default 500)
+  // Bakes lead the camera (GREMM; while the camera's velocity, between its samples, changed by
+  // at most 25 % since the last frame's: FrameInput::camera_ms): an impostor is rendered from
+  // where the camera will be, at that velocity, up to this many milliseconds ahead, as far as
+  // it can lead before the impostor, seen from where the camera is, falls to lead_quality
+  // (nearer where the point would come within the critical distance). Its error then falls and
+  // rises again instead of only rising, so it stays good about twice as long (docs/results.md,
+  // 27th run) [off: rendered from the camera, as the thesis does]                (default 500)
   float lead_max_ms = 0;
   float lead_quality = 0;  // ... the quality a leading bake may start at           (default 0.95)
   float carry_max_fraction = 0;  // carried time bounded by this * frame budget [off] (default 0.5)

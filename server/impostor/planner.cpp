@@ -1132,18 +1132,23 @@ const FramePlan& Planner::plan(const FrameInput& in, Device& dev) {
     sec_cam_ = make_frame(sec);
   }
   lead_step_ = glm::vec3(0.0f);
+  const double camera_ms = in.camera_ms && std::isfinite(*in.camera_ms) ? *in.camera_ms : now_ms_;
   {  // Bakes lead the camera while it moves steadily (GREMM's: the baselines render from the
-     // camera, as they were published). A jump, a start or a sharp turn has no lead.
-    const glm::vec3 vel = has_prev_ && now_ms_ > prev_now_ms_
+     // camera, as they were published). A jump, a start or a sharp turn has no lead; nor has a
+     // frame with the last frame's sample of the camera, whose velocity is then kept for the
+     // next sample (a sample's time that does not advance, with the camera moved: none).
+    const bool same_sample =
+        has_prev_ && camera_ms == prev_camera_ms_ && in.camera.position == prev_camera_.position;
+    const glm::vec3 vel = has_prev_ && camera_ms > prev_camera_ms_
                               ? (in.camera.position - prev_camera_.position) /
-                                    static_cast<float>(now_ms_ - prev_now_ms_)
+                                    static_cast<float>(camera_ms - prev_camera_ms_)
                               : glm::vec3(0.0f);
     const glm::vec3 change = vel - last_velocity_;
     if (cfg_.planner == PlannerKind::gremm && cfg_.lead_max_ms > 0.0f && finite3(vel) &&
         glm::dot(change, change) <= kSteadyMotion * kSteadyMotion * glm::dot(vel, vel) &&
         finite3(vel * cfg_.lead_max_ms))
       lead_step_ = vel * cfg_.lead_max_ms;
-    last_velocity_ = finite3(vel) ? vel : glm::vec3(0.0f);
+    if (!same_sample) last_velocity_ = finite3(vel) ? vel : glm::vec3(0.0f);
   }
   plan_.leading = leading();
   const float budget = std::isfinite(in.budget_ms) ? std::clamp(in.budget_ms, 0.0f, 1e6f) : 0.0f;
@@ -1187,6 +1192,7 @@ const FramePlan& Planner::plan(const FrameInput& in, Device& dev) {
 
   prev_camera_ = in.camera;
   prev_now_ms_ = now_ms_;
+  prev_camera_ms_ = camera_ms;
   has_prev_ = true;
   last_budget_ = budget;
   last_carry_in_ = plan_.carry_in_ms;

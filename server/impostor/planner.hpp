@@ -72,6 +72,7 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -99,6 +100,12 @@ struct FrameInput {
   float budget_ms = 0.0f;  // frame budget, e.g. 1000 / target FPS
   std::span<const VisibleObject> objects;
   float last_frame_ms = 0.0f;  // measured work time of the previous frame (0 = unknown)
+  // When `camera` was sampled, on now_ms's clock (absent: at now_ms). The lead's velocity is
+  // the camera's motion between samples, so a caller whose frames take the newest of a
+  // client's cameras passes its arrival time: the frames' own times would make a steady client
+  // look unsteady (two of its cameras between some frames, three between others). A frame with
+  // the previous frame's sample has no lead.
+  std::optional<double> camera_ms;
 };
 
 enum class Kind : std::uint8_t { none, true_geometry, impostor };
@@ -278,6 +285,7 @@ class Planner {
   bool rr_started_ = false;
   double now_ms_ = 0.0;
   double prev_now_ms_ = 0.0;  // the previous plan's now_ms (where a switch's fade starts)
+  double prev_camera_ms_ = 0.0;  // when prev_camera_ was sampled (FrameInput::camera_ms)
 
   std::unique_ptr<Helper> helper_;  // started by the first frame of kParallelObjects or more
   bool helper_failed_ = false;      // the thread could not be started: the analysis runs alone

@@ -202,6 +202,9 @@ void RenderLoop::render_main() {
     req.camera = to_camera(pose);
     if (finite_camera(req.camera, aspect)) {
       vit->second.last_good = req.camera;
+      // Frames take the newest of the client's cameras: the lead's velocity is taken between
+      // their arrivals, not between frames (one frame may see two cameras arrive, the next three).
+      req.camera_ms = double(job.header.recv_us) / 1000.0;
     } else {
       metrics_.nonfinite_camera();
       req.camera = vit->second.last_good;

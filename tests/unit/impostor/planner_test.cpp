@@ -1181,6 +1181,46 @@ TEST(ImpostorPlanner, NoLeadWithoutSteadyMotionNorForTheBaselines) {
   }
 }
 
+TEST(ImpostorPlanner, TheLeadTakesTheVelocityBetweenTheCamerasSamples) {
+  // A client's camera moving along +x at 10 m/s (0.01 m/ms), sampled at 0, 29 and 73 ms
+  // (x = 0, 0.29, 0.73), is planned for in frames at 0, 33 and 66 ms; the tree of lead_case()
+  // is first seen in the third. Between frames the camera seems to speed up from 8.8 to
+  // 13.3 m/s (no lead); between its samples it does not.
+  Config c = quiet_config();
+  c.spare_true_fraction = -1.0f;
+  const std::vector<VisibleObject> none;
+  const std::array<double, 3> sampled{0.0, 29.0, 73.0}, planned{0.0, 33.0, 66.0};
+  const auto at = [](double t_ms) { return camera_at({0.01f * static_cast<float>(t_ms), 0, 0}); };
+  for (const bool with_samples : {false, true}) {
+    RecordingDevice dev;
+    Planner planner(c);
+    const std::vector<VisibleObject> objs{tree(0, {0, 0, -50})};
+    const FramePlan* p = nullptr;
+    for (std::size_t i = 0; i < 3; ++i) {
+      FrameInput in = input(at(sampled[i]), i == 2 ? objs : none, 50.0f, planned[i]);
+      if (with_samples) in.camera_ms = sampled[i];
+      p = &planner.plan(in, dev);
+    }
+    EXPECT_EQ(p->leading, with_samples);
+    ASSERT_EQ(p->bakes.size(), 1u);
+    // 5 m ahead scaled to 2.62 m, as in BakesLeadASteadilyMovingCamera.
+    EXPECT_NEAR(p->bakes[0].request.eye_world.x, with_samples ? 0.73f + 2.62f : 0.73f, 0.03f);
+    if (!with_samples) continue;
+    // Frame 4 (100 ms) has no new sample: no lead, and a tree first seen there is baked from
+    // the camera. The next sample (110 ms, x = 1.10) is as fast as the last: a lead again.
+    const std::vector<VisibleObject> two{objs[0], tree(1, {10, 0, -40})};
+    FrameInput same = input(at(73.0), two, 50.0f, 100.0);
+    same.camera_ms = 73.0;
+    const FramePlan& p4 = planner.plan(same, dev);
+    EXPECT_FALSE(p4.leading);
+    ASSERT_EQ(p4.bakes.size(), 1u);
+    EXPECT_EQ(p4.bakes[0].request.eye_world, at(73.0).position);
+    FrameInput next = input(at(110.0), two, 50.0f, 133.0);
+    next.camera_ms = 110.0;
+    EXPECT_TRUE(planner.plan(next, dev).leading);
+  }
+}
+
 // Bakes cost 1 ms and are made only as the budget allows: no floor, no forced bake, no carry.
 void one_ms_bakes_in_budget(Config& c) {
   c.initial_bake_ms = 1.0f;
