@@ -4,8 +4,8 @@
   ./canopy bench                 short standard set: thesis scenes, true vs impostored
   ./canopy bench --trade         target-FPS sweep on one scene: achieved FPS vs failure rate
                                  and PSNR, true rendering alongside (table + PNG plot)
-  ./canopy bench --planners      gremm vs threshold vs roundrobin on one scene, then gremm
-                                 at each baseline's achieved frame rate
+  ./canopy bench --planners      gremm vs threshold vs roundrobin on one scene, and gremm at
+                                 each baseline's achieved frame rate between two runs of it
   ./canopy bench --thesis        the thesis's result tables (GREMM.md section 11) re-run
 
 Options: --duration S (impostored runs; true runs use min(S, 10)), --scene FILE, --out DIR
@@ -29,9 +29,9 @@ TIGHT_THRESHOLD = 0.1  # --planners: threshold's error for its second, stronger 
 SHIFTS = []  # every report's "reference.shifted_true" (true geometry against itself, shifted)
 
 
-def run(args, scene, mode, target, duration, extra=()):
+def run(args, scene, mode, target, duration, extra=(), again=False):
     tag = "-".join([os.path.basename(scene).replace(".json", ""), mode, "%gfps" % target] +
-                   [e.lstrip("-") for e in extra])
+                   [e.lstrip("-") for e in extra] + (["again"] if again else []))
     report = os.path.join(args.out, tag + ".json")
     cmd = [BENCH, "--scene", scene, "--mode", mode, "--target-fps", str(target),
            "--duration", str(duration), "--width", str(args.width), "--height", str(args.height),
@@ -217,17 +217,20 @@ def planners(args):
 
     threshold has no budget and roundrobin a fixed refresh count, so their frame rate is
     whatever their work costs; GREMM's follows its target. "At equal frame rate" therefore
-    means GREMM run with its target set to the rate a baseline achieved, in the same series.
-    threshold runs twice: at its default error (0.25) and at TIGHT_THRESHOLD.
+    means GREMM run with its target set to the rate a baseline achieved. Each such run comes
+    right after that baseline's, and the baseline runs once more right after it: a shared
+    machine's speed drifts over minutes, and a baseline whose two runs differ says by how much
+    the comparison between them can be off. threshold runs at its default error (0.25) and at
+    TIGHT_THRESHOLD.
     """
     scene = args.scene or os.path.join(SCENES, "thesis-23k-160.json")
     table = ["| planner | target | achieved FPS | failure rate (%) | pops | PSNR mean (dB) |"
              " PSNR 4x4 (dB) | scene quality | bakes |",
              "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
-    achieved = {}
+    drift = []
 
-    def one(planner, target, label, on=scene):
-        i = run(args, on, "impostor", target, args.duration, ["--planner", planner])
+    def one(planner, target, label, on=scene, again=False):
+        i = run(args, on, "impostor", target, args.duration, ["--planner", planner], again)
         ref = i.get("reference") or {}
         # The baselines are given the same --target-fps, but it does not steer them.
         shown_target = "%g" % target if planner == "gremm" else "-"
@@ -238,8 +241,7 @@ def planners(args):
         print(table[-1], flush=True)
         return i["fps"]["mean"]
 
-    for p in ("gremm", "threshold", "roundrobin"):
-        achieved[p] = one(p, 20, p)
+    one("gremm", 20, "gremm")
     # threshold at its default error (0.25) bakes almost nothing after its first frame; a
     # tighter one is the stronger baseline, so it runs too, from a copy of the scene.
     with open(scene) as f:
@@ -250,12 +252,18 @@ def planners(args):
     with open(tight_scene, "w") as f:
         json.dump(tight, f)
     tight_label = "threshold %g" % TIGHT_THRESHOLD
-    achieved[tight_label] = one("threshold", 20, tight_label, tight_scene)
-    for p in ("threshold", tight_label, "roundrobin"):
-        target = round(achieved[p], 1)
+    for planner, label, on in (("threshold", "threshold", scene),
+                               ("threshold", tight_label, tight_scene),
+                               ("roundrobin", "roundrobin", scene)):
+        before = one(planner, 20, label, on)
+        target = round(before, 1)
         if target > 0:
-            one("gremm", target, "gremm at %s's rate" % p)
-    print("\n".join(table) + "\n\n" + footer())
+            one("gremm", target, "gremm at %s's rate" % label)
+            after = one(planner, 20, label + ", again", on, True)
+            drift.append("%s %.2f then %.2f FPS (%+.1f %%)" % (
+                label, before, after, 100 * (after - before) / before))
+    print("\n".join(table) + "\n\nbaselines before and after GREMM at their rate: " +
+          "; ".join(drift) + "\n" + footer())
 
 
 def main():
