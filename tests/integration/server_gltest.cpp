@@ -71,7 +71,8 @@ TEST_F(ServerTest, HealthzAndMetricsRespond) {
         "canopy_frame_seconds_bucket", "canopy_render_seconds_count", "canopy_encode_seconds_sum",
         "canopy_bytes_sent_total ", "canopy_impostor_cache_bytes ",
         "canopy_impostor_cache_entries ", "canopy_impostor_texture_bytes ",
-        "canopy_impostor_budget_bytes ", "canopy_frames_floor_bound_total "})
+        "canopy_impostor_budget_bytes ", "canopy_frames_floor_bound_total ",
+        "canopy_frames_leading_total ", "canopy_render_scene_quality_count "})
     EXPECT_NE(m.body.find(name), std::string::npos) << name;
 }
 
@@ -275,6 +276,50 @@ TEST_F(ServerTest, SlowClientDoesNotStallOthers) {
   EXPECT_EQ(got, 6);
   auto m = itest::http_request(port(), "GET", "/metrics");
   EXPECT_EQ(m.status, 200);
+}
+
+// The value of one counter or gauge in a /metrics body (-1 if absent).
+double metric(const std::string& body, const std::string& name) {
+  std::istringstream in(body);
+  std::string line;
+  while (std::getline(in, line))
+    if (line.rfind(name + " ", 0) == 0) return std::stod(line.substr(name.size() + 1));
+  return -1.0;
+}
+
+TEST(ServerLead, SteadyCamerasLeadTheBakes) {
+  // A viewer moving at 2 m/s sends 45 cameras a second into 30 FPS frames: one camera arrives
+  // between some frames, two between others. The planner takes the lead's velocity between the
+  // cameras' arrivals, so the motion is steady in most impostored frames; between the frames'
+  // own times it would seem to change speed by half from one frame to the next, and would fail
+  // the 25 % test in most of them.
+  itest::ServerProcess srv;
+  ASSERT_TRUE(srv.start({"--scene", tiny_scene(), "--target-fps", "30"}));
+  Session s;
+  ASSERT_TRUE(s.hello(srv.port()));
+  ASSERT_TRUE(s.any_frame());
+  const auto m0 = itest::http_request(srv.port(), "GET", "/metrics");
+  const auto t0 = Clock::now();
+  auto next = t0;
+  std::uint32_t seq = 0;
+  for (auto now = t0; now - t0 < std::chrono::seconds(3); now = Clock::now()) {
+    if (now >= next) {
+      const double t_s = std::chrono::duration<double>(now - t0).count();
+      ASSERT_TRUE(s.send(camera(++seq, 30.0 - 2.0 * t_s)));
+      next += std::chrono::microseconds(22222);
+    }
+    const auto wait = std::chrono::duration_cast<std::chrono::milliseconds>(next - Clock::now());
+    s.frame_where([](const Frame&) { return false; }, int(std::max<std::int64_t>(1, wait.count())));
+  }
+  const auto m1 = itest::http_request(srv.port(), "GET", "/metrics");
+  ASSERT_EQ(m1.status, 200);
+  const double frames = metric(m1.body, "canopy_render_scene_quality_count") -
+                        metric(m0.body, "canopy_render_scene_quality_count");
+  const double leading = metric(m1.body, "canopy_frames_leading_total") -
+                         metric(m0.body, "canopy_frames_leading_total");
+  EXPECT_GT(seq, 100u);
+  EXPECT_GT(frames, 10.0) << "impostored frames rendered in 3 s";
+  EXPECT_GE(leading, 0.6 * frames) << leading << " of " << frames << " frames led";
 }
 
 // ---- separate servers for admission and access control ----
