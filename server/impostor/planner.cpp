@@ -1,6 +1,7 @@
 #include "impostor/planner.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
@@ -99,9 +100,11 @@ struct Planner::ObjState {
 };
 
 // One helper thread: run(n, f) has [0, n) done in blocks of kBlock, the caller calling f(lo, hi, 0)
-// on the even blocks and the helper f(lo, hi, 1) on the odd ones, and returns when both are done.
-// Interleaved, because objects come in spatial order: halves would give one thread everything in
-// view. The job is a pointer to the caller's f, valid until run() returns.
+// and the helper f(lo, hi, 1), and returns when both are done. Each takes the next block not yet
+// taken (one atomic counter): a helper that wakes late, or runs on a slower or busier core,
+// does fewer, rather than the frame waiting for its fixed half (objects come in spatial order,
+// so halves would also give one thread everything in view). The job is a pointer to the
+// caller's f, valid until run() returns.
 class Planner::Helper {
  public:
   Helper() : thread_([this] { loop(); }) {}
@@ -121,6 +124,7 @@ class Planner::Helper {
       std::lock_guard<std::mutex> lock(m_);
       job_ = &f;
       n_ = n;
+      next_.store(0, std::memory_order_relaxed);
       done_ = false;
       ++generation_;
     }
@@ -133,9 +137,9 @@ class Planner::Helper {
 
  private:
   static constexpr std::size_t kBlock = kAnalysisBlock;
-  static void blocks(std::size_t n, int t,
-                     const std::function<void(std::size_t, std::size_t, int)>& f) {
-    for (std::size_t lo = static_cast<std::size_t>(t) * kBlock; lo < n; lo += 2 * kBlock)
+  void blocks(std::size_t n, int t, const std::function<void(std::size_t, std::size_t, int)>& f) {
+    for (std::size_t lo = next_.fetch_add(kBlock, std::memory_order_relaxed); lo < n;
+         lo = next_.fetch_add(kBlock, std::memory_order_relaxed))
       f(lo, std::min(n, lo + kBlock), t);
   }
 
@@ -160,6 +164,7 @@ class Planner::Helper {
   std::condition_variable wake_, finished_;
   const std::function<void(std::size_t, std::size_t, int)>* job_ = nullptr;
   std::size_t n_ = 0;
+  std::atomic<std::size_t> next_{0};  // the next block's first object (both threads take from it)
   std::uint64_t generation_ = 0;
   bool done_ = false;
   bool quit_ = false;
