@@ -59,8 +59,8 @@ struct FrameRequest {
   // frustum, impostors chosen for it: the camera moves little within one frame). The time
   // from the newest camera to the finished frame is then the drawing only.
   std::function<bool(scene::Camera&)> refresh_camera;
-  // When `camera` was sampled, on now_ms's clock (absent: at now_ms): the planner's lead takes
-  // the camera's velocity between samples (impostor::FrameInput::camera_ms).
+  // When `camera` was sampled, in milliseconds on any clock (absent: now_ms): the planner's lead
+  // takes the camera's velocity between samples (impostor::FrameInput::camera_ms).
   std::optional<double> camera_ms = std::nullopt;
 };
 

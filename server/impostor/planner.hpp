@@ -100,11 +100,12 @@ struct FrameInput {
   float budget_ms = 0.0f;  // frame budget, e.g. 1000 / target FPS
   std::span<const VisibleObject> objects;
   float last_frame_ms = 0.0f;  // measured work time of the previous frame (0 = unknown)
-  // When `camera` was sampled, on now_ms's clock (absent: at now_ms). The lead's velocity is
-  // the camera's motion between samples, so a caller whose frames take the newest of a
-  // client's cameras passes its arrival time: the frames' own times would make a steady client
-  // look unsteady (two of its cameras between some frames, three between others). A frame with
-  // the previous frame's sample has no lead.
+  // When `camera` was sampled, in milliseconds on a clock of the caller's (only differences
+  // between frames count; absent: now_ms). The lead's velocity is the camera's motion between
+  // samples, so a caller whose frames take the newest of a client's cameras passes the client's
+  // time of it, or its arrival: the frames' own times would make a steady client look unsteady
+  // (two of its cameras between some frames, three between others). A frame with the previous
+  // frame's sample has no lead.
   std::optional<double> camera_ms;
 };
 

@@ -172,6 +172,7 @@ void RenderLoop::render_main() {
     // Snapshot what to draw; the Pacer counts the frame as in the pipeline from now on.
     Job job;
     protocol::CameraPose pose;
+    double camera_t_ms = 0.0;
     protocol::EffectiveSettings set;
     const std::int64_t t0 = now_us();
     if (prev_end >= 0) {
@@ -184,6 +185,7 @@ void RenderLoop::render_main() {
     {
       std::lock_guard lock(best->mu);
       pose = best->pose;
+      camera_t_ms = best->camera_t_ms;
       set = best->settings;
       best->pacer.on_render_start(best_kind, t0);
       job.render_no = ++best->render_no;
@@ -203,8 +205,11 @@ void RenderLoop::render_main() {
     if (finite_camera(req.camera, aspect)) {
       vit->second.last_good = req.camera;
       // Frames take the newest of the client's cameras: the lead's velocity is taken between
-      // their arrivals, not between frames (one frame may see two cameras arrive, the next three).
-      req.camera_ms = double(job.header.recv_us) / 1000.0;
+      // their samples, not between frames (one frame may see two cameras arrive, the next
+      // three): at the client's time `t` where it sends one (exact, whatever the network's
+      // jitter), else at their arrival. (A client that sends `t` on some cameras only has no
+      // lead in the frame that switches clocks: the velocity is unsteady there.)
+      req.camera_ms = camera_t_ms > 0.0 ? camera_t_ms : double(job.header.recv_us) / 1000.0;
     } else {
       metrics_.nonfinite_camera();
       req.camera = vit->second.last_good;

@@ -604,6 +604,7 @@ void Server::Impl::handle(Connection& c, const proto::Camera& m) {
     c.session->pose = m.pose;
     c.session->camera_seq = m.seq;
     c.session->camera_recv_us = std::uint64_t(now);
+    c.session->camera_t_ms = m.t_ms;
     c.session->pacer.on_camera(now);
   }
   hub_.notify_render();

@@ -53,6 +53,7 @@ struct Session {
   protocol::CameraPose pose;
   std::uint32_t camera_seq = 0;
   std::uint64_t camera_recv_us = 0;  // when the echoed camera (or hello) arrived
+  double camera_t_ms = 0.0;          // its client time (`t`; 0: none given, or the spawn)
   protocol::EffectiveSettings settings;
   int moving_quality = 60;
   Pacer pacer;

@@ -6,19 +6,20 @@
 
 #include <algorithm>
 #include <chrono>
-#include <deque>
-#include <thread>
 #include <cstdio>
+#include <deque>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <random>
 #include <sstream>
+#include <thread>
 
 #include "codec/jpeg.hpp"
-#include "protocol/protocol.hpp"
 #include "itest_session.hpp"
+#include "protocol/protocol.hpp"
 #include "ws_client.hpp"
 
 namespace {
@@ -287,39 +288,62 @@ double metric(const std::string& body, const std::string& name) {
   return -1.0;
 }
 
-TEST(ServerLead, SteadyCamerasLeadTheBakes) {
-  // A viewer moving at 2 m/s sends 45 cameras a second into 30 FPS frames: one camera arrives
-  // between some frames, two between others. The planner takes the lead's velocity between the
-  // cameras' arrivals, so the motion is steady in most impostored frames; between the frames'
-  // own times it would seem to change speed by half from one frame to the next, and would fail
-  // the 25 % test in most of them.
+// A viewer moving at 2 m/s, sampling its camera 45 times a second, on its own server at 30 FPS
+// for 3 s. Each camera is sent up to `jitter_ms` after it was sampled (seeded, uniform: what a
+// network adds), with the sample's time as `t` if `send_t`. Returns {frames led, impostored
+// frames rendered} from /metrics.
+std::pair<double, double> lead_share(bool send_t, int jitter_ms) {
   itest::ServerProcess srv;
-  ASSERT_TRUE(srv.start({"--scene", tiny_scene(), "--target-fps", "30"}));
+  EXPECT_TRUE(srv.start({"--scene", tiny_scene(), "--target-fps", "30"}));
   Session s;
-  ASSERT_TRUE(s.hello(srv.port()));
-  ASSERT_TRUE(s.any_frame());
+  EXPECT_TRUE(s.hello(srv.port()));
+  EXPECT_TRUE(s.any_frame());
   const auto m0 = itest::http_request(srv.port(), "GET", "/metrics");
+  std::mt19937 rng(7);
+  std::uniform_int_distribution<int> delay_us(0, jitter_ms * 1000);
   const auto t0 = Clock::now();
-  auto next = t0;
+  const auto period = std::chrono::microseconds(22222);
   std::uint32_t seq = 0;
-  for (auto now = t0; now - t0 < std::chrono::seconds(3); now = Clock::now()) {
-    if (now >= next) {
-      const double t_s = std::chrono::duration<double>(now - t0).count();
-      ASSERT_TRUE(s.send(camera(++seq, 30.0 - 2.0 * t_s)));
-      next += std::chrono::microseconds(22222);
+  auto sampled = t0;
+  auto due = sampled + std::chrono::microseconds(delay_us(rng));
+  while (sampled - t0 < std::chrono::seconds(3)) {
+    if (Clock::now() >= due) {
+      const double t_s = std::chrono::duration<double>(sampled - t0).count();
+      proto::Camera c = camera(++seq, 30.0 - 2.0 * t_s);
+      if (send_t) c.t_ms = 1000.0 + 1000.0 * t_s;
+      EXPECT_TRUE(s.send(c));
+      sampled += period;
+      due = sampled + std::chrono::microseconds(delay_us(rng));
     }
-    const auto wait = std::chrono::duration_cast<std::chrono::milliseconds>(next - Clock::now());
+    const auto wait = std::chrono::duration_cast<std::chrono::milliseconds>(due - Clock::now());
     s.frame_where([](const Frame&) { return false; }, int(std::max<std::int64_t>(1, wait.count())));
   }
   const auto m1 = itest::http_request(srv.port(), "GET", "/metrics");
-  ASSERT_EQ(m1.status, 200);
-  const double frames = metric(m1.body, "canopy_render_scene_quality_count") -
-                        metric(m0.body, "canopy_render_scene_quality_count");
-  const double leading = metric(m1.body, "canopy_frames_leading_total") -
-                         metric(m0.body, "canopy_frames_leading_total");
+  EXPECT_EQ(m1.status, 200);
   EXPECT_GT(seq, 100u);
+  const auto delta = [&](const char* name) {
+    return metric(m1.body, name) - metric(m0.body, name);
+  };
+  return {delta("canopy_frames_leading_total"), delta("canopy_render_scene_quality_count")};
+}
+
+TEST(ServerLead, SteadyCamerasLeadTheBakes) {
+  // One camera arrives between some frames, two between others. The planner takes the lead's
+  // velocity between the cameras' samples (here their arrivals: no `t`), so the motion is
+  // steady in most impostored frames; between the frames' own times it would seem to change
+  // speed by half from one frame to the next, and fail the 25 % test in most of them.
+  const auto [leading, frames] = lead_share(false, 0);
   EXPECT_GT(frames, 10.0) << "impostored frames rendered in 3 s";
   EXPECT_GE(leading, 0.6 * frames) << leading << " of " << frames << " frames led";
+}
+
+TEST(ServerLead, TheClientsTimeOutlastsNetworkJitter) {
+  // Sent up to 12 ms late, the cameras' arrivals misstate their spacing by up to a quarter of
+  // the frame time; their `t` does not, and the server takes that when it is given.
+  // (Taken at their arrivals, 53-61 of 92 frames led here; at `t`, 89-90.)
+  const auto [leading, frames] = lead_share(true, 12);
+  EXPECT_GT(frames, 10.0) << "impostored frames rendered in 3 s";
+  EXPECT_GE(leading, 0.85 * frames) << leading << " of " << frames << " frames led";
 }
 
 // ---- separate servers for admission and access control ----
