@@ -294,10 +294,12 @@ double metric(const std::string& body, const std::string& name) {
 // frames rendered} from /metrics.
 std::pair<double, double> lead_share(bool send_t, int jitter_ms) {
   itest::ServerProcess srv;
-  EXPECT_TRUE(srv.start({"--scene", tiny_scene(), "--target-fps", "30"}));
   Session s;
-  EXPECT_TRUE(s.hello(srv.port()));
-  EXPECT_TRUE(s.any_frame());
+  if (!srv.start({"--scene", tiny_scene(), "--target-fps", "30"}) || !s.hello(srv.port()) ||
+      !s.any_frame()) {
+    ADD_FAILURE() << "no server, session or first frame";
+    return {0.0, 0.0};
+  }
   const auto m0 = itest::http_request(srv.port(), "GET", "/metrics");
   std::mt19937 rng(7);
   std::uniform_int_distribution<int> delay_us(0, jitter_ms * 1000);
@@ -338,8 +340,8 @@ TEST(ServerLead, SteadyCamerasLeadTheBakes) {
 }
 
 TEST(ServerLead, TheClientsTimeOutlastsNetworkJitter) {
-  // Sent up to 12 ms late, the cameras' arrivals misstate their spacing by up to a quarter of
-  // the frame time; their `t` does not, and the server takes that when it is given.
+  // Sent up to 12 ms late (more than a third of a frame), the cameras' arrivals misstate their
+  // spacing; their `t` does not, and the server takes that when it is given.
   // (Taken at their arrivals, 53-61 of 92 frames led here; at `t`, 89-90.)
   const auto [leading, frames] = lead_share(true, 12);
   EXPECT_GT(frames, 10.0) << "impostored frames rendered in 3 s";
