@@ -3,6 +3,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <utility>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 
 namespace canopy::stream {
 
@@ -134,6 +137,15 @@ void Histogram::write(std::string& out, const std::string& name, const std::stri
   out += line;
 }
 
+std::optional<std::uint64_t> heap_in_use_bytes() {
+#if defined(__GLIBC__)
+  const struct mallinfo2 mi = mallinfo2();  // every arena, and the blocks mmap'd on their own
+  return static_cast<std::uint64_t>(mi.uordblks) + static_cast<std::uint64_t>(mi.hblkhd);
+#else
+  return std::nullopt;
+#endif
+}
+
 namespace {
 std::vector<double> time_buckets() {
   return {0.001, 0.002, 0.003, 0.005, 0.0075, 0.01, 0.015, 0.02, 0.033, 0.05, 0.075, 0.1, 0.2, 0.5, 1.0};
@@ -257,6 +269,11 @@ std::string ServerMetrics::prometheus(int sessions, int capacity) const {
   counter(out, "canopy_frames_dropped_total", "Frames replaced by a newer one before sending.", frames_dropped_);
   counter(out, "canopy_bytes_sent_total", "Binary frame bytes written.", bytes_sent_);
   counter(out, "canopy_impostor_cache_bytes", "Impostor cache bytes, all views.", cache_bytes_, "gauge");
+  if (const std::optional<std::uint64_t> heap = heap_in_use_bytes())
+    counter(out, "canopy_heap_in_use_bytes",
+            "Bytes of the process's heap in use (malloc'd and not freed, GL's buffers included): "
+            "a leak grows it. RSS also keeps freed blocks (M_TRIM_THRESHOLD), per thread arena.",
+            *heap, "gauge");
   counter(out, "canopy_impostor_cache_entries", "Impostor cache entries, all views.", cache_entries_, "gauge");
   counter(out, "canopy_impostor_texture_bytes",
           "GPU memory the impostor atlas holds (arrays, mips, bake depth).", atlas_bytes_, "gauge");

@@ -68,6 +68,10 @@ class Histogram {
   std::uint64_t count_ = 0;
 };
 
+// The heap's bytes in use (glibc's mallinfo2: every arena, and blocks mmap'd on their own);
+// nullopt without glibc. Locks each arena briefly: for /metrics, not per frame.
+std::optional<std::uint64_t> heap_in_use_bytes();
+
 class ServerMetrics {
  public:
   ServerMetrics();

@@ -176,7 +176,7 @@ t0=$(now)
 
 # --- samples -------------------------------------------------------------------------------------
 csv=$out/samples.csv
-echo "t_s,rss_kb,hwm_kb,fds,threads,sessions,frames_sent,fps,dropped,protocol_errors,healthz" >"$csv"
+echo "t_s,rss_kb,hwm_kb,fds,threads,sessions,frames_sent,fps,dropped,protocol_errors,healthz,heap_bytes" >"$csv"
 prev_t=0 prev_frames=$frames0 k=0
 # The last sample is taken at least 1.5 s before the clients' end, so that they are all still in.
 last_t=$(awk -v d="$duration" 'BEGIN { printf "%.3f", d - 1.5 }')
@@ -198,6 +198,7 @@ while :; do
   dropped=$(metric "$m" canopy_frames_dropped_total)
   perr=$(metric "$m" canopy_protocol_errors_total)
   cache=$(metric "$m" canopy_impostor_cache_bytes)
+  heap=$(metric "$m" canopy_heap_in_use_bytes)
   [ -n "$cache" ] && { [ -n "${cache_first:-}" ] || cache_first=$cache; cache_last=$cache; }
   tex=$(metric "$m" canopy_impostor_texture_bytes)
   budget=$(metric "$m" canopy_impostor_budget_bytes)
@@ -208,10 +209,10 @@ while :; do
            'BEGIN { printf "%.2f", (t > pt ? (f - pf) / (t - pt) : 0) }')
   [ -n "$frames" ] && prev_frames=$frames
   prev_t=$t
-  echo "$t,${rss:-},${hwm:-},$fds,${threads:-},${sessions:-},${frames:-},$rate,${dropped:-},${perr:-},${healthz:-000}" >>"$csv"
+  echo "$t,${rss:-},${hwm:-},$fds,${threads:-},${sessions:-},${frames:-},$rate,${dropped:-},${perr:-},${healthz:-000},${heap:-}" >>"$csv"
   mb() { awk -v c="${1:-}" 'BEGIN { if (c == "") print "?"; else printf "%.1f", c / 1048576 }'; }
-  printf 'soak: t=%6ss rss=%7s kB (anon %s, file %s) hwm=%7s kB fds=%4s threads=%3s sessions=%2s fps=%7s sent=%8s dropped=%6s perr=%s healthz=%s cache=%s MB textures=%s MB\n' \
-    "$t" "${rss:-?}" "${anon:-?}" "${file:-?}" "${hwm:-?}" "$fds" "${threads:-?}" "${sessions:-?}" "$rate" "${frames:-?}" \
+  printf 'soak: t=%6ss rss=%7s kB (anon %s, file %s) hwm=%7s kB heap=%s MB fds=%4s threads=%3s sessions=%2s fps=%7s sent=%8s dropped=%6s perr=%s healthz=%s cache=%s MB textures=%s MB\n' \
+    "$t" "${rss:-?}" "${anon:-?}" "${file:-?}" "${hwm:-?}" "$(mb "${heap:-}")" "$fds" "${threads:-?}" "${sessions:-?}" "$rate" "${frames:-?}" \
     "${dropped:-?}" "${perr:-?}" "${healthz:-000}" "$(mb "${cache:-}")" "$(mb "${tex:-}")"
 done
 
@@ -349,9 +350,30 @@ else:
     # 16 MB floor: allocator arenas (llvmpipe, glibc) occasionally step up once by ~10 MB and
     # stay flat; a leak keeps climbing and passes any floor on a longer run.
     limit = max(16384.0, 0.05 * rss_a)
-    check("RSS growth within max(16 MB, 5 %)", growth <= limit,
-          f"median {rss_a / 1024:.1f} MB (first third) -> {rss_b / 1024:.1f} MB (last third): "
-          f"{growth / 1024:+.1f} MB, limit {limit / 1024:.1f} MB")
+    # The heap in use (canopy_heap_in_use_bytes) is the leak's own measure: RSS also holds what
+    # the allocator keeps of freed blocks (the server keeps up to 256 MB: M_TRIM_THRESHOLD),
+    # per thread arena of 64 MB, so RSS may step up once by as much as an arena the first time
+    # a thread's peak lands in one after the warm-up (seen once: +36 MB at t = 50 s, flat after).
+    # A sample may land mid-frame, with llvmpipe's per-frame blocks in use (134-202 MB in one
+    # run): a third's least is its floor, which a leak raises.
+    heap_ok = None
+    if all(r.get("heap_bytes") is not None for r in first + last):
+        heap_a = min(r["heap_bytes"] for r in first)
+        heap_b = min(r["heap_bytes"] for r in last)
+        heap_limit = max(8 << 20, 0.05 * heap_a)
+        heap_ok = heap_b - heap_a <= heap_limit
+        check("heap in use grows within max(8 MB, 5 %)", heap_ok,
+              f"least {heap_a / 1048576:.1f} MB (first third) -> {heap_b / 1048576:.1f} MB (last "
+              f"third): {(heap_b - heap_a) / 1048576:+.1f} MB, limit {heap_limit / 1048576:.1f} MB")
+        fig.update({"heap_bytes_least_first_third": heap_a, "heap_bytes_least_last_third": heap_b,
+                    "heap_growth_limit_bytes": heap_limit})
+    arena_kb = 65536.0
+    rss_ok = growth <= limit or (heap_ok is True and growth <= limit + arena_kb)
+    check("RSS growth within max(16 MB, 5 %) (one 64 MB arena more with the heap in use flat)",
+          rss_ok, f"median {rss_a / 1024:.1f} MB (first third) -> {rss_b / 1024:.1f} MB (last "
+          f"third): {growth / 1024:+.1f} MB, limit {limit / 1024:.1f} MB" +
+          (f" (+{arena_kb / 1024:.0f} MB allowed: heap in use flat)" if heap_ok and growth > limit
+           else ""))
     fd_a, fd_b = post[0]["fds"], rows[-1]["fds"]
     check("fd count grows by at most 4", fd_b - fd_a <= 4,
           f"{fd_a:.0f} after warm-up -> {fd_b:.0f} at the end ({fd_b - fd_a:+.0f})")

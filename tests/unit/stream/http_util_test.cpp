@@ -1,11 +1,14 @@
 // Static-file resolution (path traversal refused), content types, Prometheus text.
+#include "stream/http_util.hpp"
+
 #include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
-
-#include "stream/http_util.hpp"
+#include <memory>
+#include <optional>
+#include <vector>
 
 namespace {
 
@@ -137,6 +140,24 @@ TEST(ServerMetrics, RenderPartsObserveOnlyWhatIsKnown) {
         "canopy_render_scene_quality_bucket{le=\"0.95\"} 1\n",
         "canopy_render_scene_quality_bucket{le=\"0.98\"} 2\n"})
     EXPECT_TRUE(has(t, line)) << line;
+}
+
+TEST(ServerMetrics, HeapInUseCountsWhatIsAllocated) {
+#if !defined(__GLIBC__) || defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  GTEST_SKIP() << "glibc's own malloc only (a sanitizer's allocator keeps its own books)";
+#else
+  const std::optional<std::uint64_t> before = heap_in_use_bytes();
+  ASSERT_TRUE(before);
+  auto block = std::make_unique<std::vector<char> >(std::size_t(24) << 20, 'x');  // 24 MB
+  const std::optional<std::uint64_t> during = heap_in_use_bytes();
+  block.reset();
+  const std::optional<std::uint64_t> after = heap_in_use_bytes();
+  ASSERT_TRUE(during && after);
+  EXPECT_GE(*during, *before + (std::uint64_t(24) << 20));
+  EXPECT_LT(*after, *during - (std::uint64_t(23) << 20)) << "freed, in use no more";
+  ServerMetrics m;
+  EXPECT_TRUE(has(m.prometheus(0, 1), "canopy_heap_in_use_bytes "));
+#endif
 }
 
 }  // namespace
