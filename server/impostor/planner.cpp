@@ -1155,7 +1155,7 @@ const FramePlan& Planner::plan(const FrameInput& in, Device& dev) {
       lead_step_ = vel * cfg_.lead_max_ms;
     if (!same_sample) last_velocity_ = finite3(vel) ? vel : glm::vec3(0.0f);
   }
-  plan_.leading = leading();
+  plan_.leading = glm::dot(lead_step_, lead_step_) > 1e-12f;
   const float budget = std::isfinite(in.budget_ms) ? std::clamp(in.budget_ms, 0.0f, 1e6f) : 0.0f;
   plan_.budget_ms = budget;
   plan_.carry_in_ms = carry_in(in, budget);

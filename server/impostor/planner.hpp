@@ -231,7 +231,7 @@ class Planner {
   float new_quality(const Work& w, int lod, float res) const;
   float fresh_res(const Work& w) const;
   void execute_bakes(Device& dev);
-  bool leading() const { return glm::dot(lead_step_, lead_step_) > 1e-12f; }
+  bool leading() const { return plan_.leading; }  // set once per plan, from lead_step_
   CacheEntry fresh_entry(const Work& w, int lod) const;
   glm::vec3 lead_eye(const Work& w, int lod, glm::vec3& dir_model, float& distance) const;
   void rematch(Work& w) const;
