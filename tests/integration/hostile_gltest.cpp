@@ -88,13 +88,7 @@ void tcp_touch(int port) {
 
 // A Prometheus counter from /metrics (-1 when absent).
 double metric(int port, const std::string& name) {
-  const auto r = itest::http_request(port, "GET", "/metrics");
-  std::size_t at = 0;
-  while ((at = r.body.find(name + " ", at)) != std::string::npos) {
-    if (at == 0 || r.body[at - 1] == '\n') return std::stod(r.body.substr(at + name.size() + 1));
-    at += name.size();
-  }
-  return -1;
+  return itest::metric_value(itest::http_request(port, "GET", "/metrics").body, name);
 }
 
 // The well-behaved client: a camera every 50 ms, a ping every second, every frame acked.

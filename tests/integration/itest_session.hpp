@@ -150,6 +150,15 @@ struct Session {  // one viewer connection
   }
 };
 
+// A Prometheus counter or gauge in a /metrics body (-1 when absent).
+inline double metric_value(const std::string& body, const std::string& name) {
+  for (std::size_t at = 0; (at = body.find(name + " ", at)) != std::string::npos;
+       at += name.size()) {
+    if (at == 0 || body[at - 1] == '\n') return std::stod(body.substr(at + name.size() + 1));
+  }
+  return -1.0;
+}
+
 inline proto::Camera camera(std::uint32_t seq, double z, double yaw = 0) {
   proto::Camera c;
   c.seq = seq;

@@ -279,15 +279,6 @@ TEST_F(ServerTest, SlowClientDoesNotStallOthers) {
   EXPECT_EQ(m.status, 200);
 }
 
-// The value of one counter or gauge in a /metrics body (-1 if absent).
-double metric(const std::string& body, const std::string& name) {
-  std::istringstream in(body);
-  std::string line;
-  while (std::getline(in, line))
-    if (line.rfind(name + " ", 0) == 0) return std::stod(line.substr(name.size() + 1));
-  return -1.0;
-}
-
 // A viewer moving at 2 m/s, sampling its camera 45 times a second, on its own server at 30 FPS
 // for 3 s. Each camera is sent up to `jitter_ms` after it was sampled (seeded, uniform: what a
 // network adds), with the sample's time as `t` if `send_t`. Returns {frames led, impostored
@@ -324,7 +315,7 @@ std::pair<double, double> lead_share(bool send_t, int jitter_ms) {
   EXPECT_EQ(m1.status, 200);
   EXPECT_GT(seq, 100u);
   const auto delta = [&](const char* name) {
-    return metric(m1.body, name) - metric(m0.body, name);
+    return itest::metric_value(m1.body, name) - itest::metric_value(m0.body, name);
   };
   return {delta("canopy_frames_leading_total"), delta("canopy_render_scene_quality_count")};
 }
