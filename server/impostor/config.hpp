@@ -33,7 +33,7 @@ struct Config {
   float ks = 0;                // weight of apparent size in g                     (default 1)
   float kf = 0;                // weight of foreground (dn/d) in g [off]           (default 0.5)
   float kc = 0;                // weight of horizontal centring in g [off]         (default 0.5)
-  float dead_reckoning_k = 0;  // secondary view = now + k*(now - prev), frames (default 4)
+  float dead_reckoning_k = 0;  // secondary view = now + k*(one frame's motion), frames (default 4)
   int seed = 0;                // seed of the random importance term (default 1)
 
   // --- learned cost, eq 5.6 (milliseconds) ------------------------------------------------

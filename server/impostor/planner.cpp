@@ -35,6 +35,9 @@ constexpr float kMinGain = 0.002f;  // q_new - q_old below this is rounding, not
 // Bakes lead the camera (Config::lead_max_ms) while its velocity changed by at most this
 // fraction since the last frame.
 constexpr float kSteadyMotion = 0.25f;
+// The secondary view's extrapolation, frames, at most (the bound Config puts on
+// dead_reckoning_k): a sample time that hardly advances would otherwise send it anywhere.
+constexpr double kMaxReckoningFrames = 1000.0;
 // served_by() looks at this many objects without an impostor per frame, at most (a few ms)
 constexpr std::size_t kMaxServedScan = std::size_t{1} << 18;
 // The worst-object term of the rank (Config::worst_weight): the soft minimum's sharpness, and
@@ -1108,6 +1111,20 @@ void Planner::finish_accounting(float charged_overhead) {
   plan_.carry_out_ms = std::clamp(left, 0.0f, max_carry_out_ms());
 }
 
+float Planner::reckoning_frames(const FrameInput& in, double camera_ms, float budget_ms) const {
+  // Eq 5.4's psi is the camera's motion over one frame, and the secondary view k of them on.
+  // Given the camera's sample times, that is its velocity between samples times k frames of
+  // the budget: a frame's motion seen between frames swings with how many samples fell between
+  // them (two, then three) and with the frames' own jitter, which the view k frames on does not
+  // have. Without sample times (camera_ms = now_ms), the thesis's psi.
+  const float k = cfg_.dead_reckoning_k;
+  const double sample_dt = camera_ms - prev_camera_ms_;
+  const bool sampled = in.camera_ms && std::isfinite(*in.camera_ms);
+  if (!sampled || !(sample_dt > 0.0) || !(budget_ms > 0.0f)) return k;
+  const double scaled = static_cast<double>(k) * (static_cast<double>(budget_ms) / sample_dt);
+  return std::isfinite(scaled) ? static_cast<float>(std::min(scaled, kMaxReckoningFrames)) : k;
+}
+
 const FramePlan& Planner::plan(const FrameInput& in, Device& dev) {
   const auto t0 = Clock::now();
   if (frame_ > 0) cache_.end_frame();
@@ -1129,15 +1146,17 @@ const FramePlan& Planner::plan(const FrameInput& in, Device& dev) {
   device_ms_ = 0.0f;
 
   cam_ = make_frame(in.camera);
+  const double camera_ms = in.camera_ms && std::isfinite(*in.camera_ms) ? *in.camera_ms : now_ms_;
+  const float budget = std::isfinite(in.budget_ms) ? std::clamp(in.budget_ms, 0.0f, 1e6f) : 0.0f;
   sec_differs_ = false;
   if (has_prev_ && cfg_.ws > 0.0f) {
-    const Camera sec = secondary_view(prev_camera_, in.camera, cfg_.dead_reckoning_k);
+    const Camera sec =
+        secondary_view(prev_camera_, in.camera, reckoning_frames(in, camera_ms, budget));
     sec_differs_ = sec.position != in.camera.position || sec.forward != in.camera.forward ||
                    sec.up != in.camera.up;
     sec_cam_ = make_frame(sec);
   }
   lead_step_ = glm::vec3(0.0f);
-  const double camera_ms = in.camera_ms && std::isfinite(*in.camera_ms) ? *in.camera_ms : now_ms_;
   {  // Bakes lead the camera while it moves steadily (GREMM's: the baselines render from the
      // camera, as they were published). A jump, a start or a sharp turn has no lead; nor has a
      // frame with the last frame's sample of the camera, whose velocity is then kept for the
@@ -1156,7 +1175,6 @@ const FramePlan& Planner::plan(const FrameInput& in, Device& dev) {
     if (!same_sample) last_velocity_ = finite3(vel) ? vel : glm::vec3(0.0f);
   }
   plan_.leading = glm::dot(lead_step_, lead_step_) > 1e-12f;
-  const float budget = std::isfinite(in.budget_ms) ? std::clamp(in.budget_ms, 0.0f, 1e6f) : 0.0f;
   plan_.budget_ms = budget;
   plan_.carry_in_ms = carry_in(in, budget);
 

@@ -105,7 +105,8 @@ struct FrameInput {
   // samples, so a caller whose frames take the newest of a client's cameras passes the client's
   // time of it, or its arrival: the frames' own times would make a steady client look unsteady
   // (two of its cameras between some frames, three between others). A frame with the previous
-  // frame's sample has no lead.
+  // frame's sample has no lead. The dead-reckoned secondary view's motion over one frame (eq
+  // 5.4's psi) is then that velocity times budget_ms; a repeated sample has none.
   std::optional<double> camera_ms;
 };
 
@@ -253,6 +254,8 @@ class Planner {
   ObjState* state_of(std::uint32_t object);
   [[nodiscard]] const ObjState* find_state(std::uint32_t object) const;  // never grows
   ObjState* grow_states(std::uint32_t object);  // state_of's slow path
+  // dead_reckoning_k for this frame: psi of eq 5.4 from the camera's velocity between samples
+  float reckoning_frames(const FrameInput& in, double camera_ms, float budget_ms) const;
   void init_lod_defaults();
 
   Config cfg_;

@@ -13,6 +13,7 @@
 #include <thread>
 #include <vector>
 
+#include "impostor/importance.hpp"
 #include "impostor/recording_device.hpp"
 
 namespace canopy::impostor {
@@ -1218,6 +1219,49 @@ TEST(ImpostorPlanner, TheLeadTakesTheVelocityBetweenTheCamerasSamples) {
     FrameInput next = input(at(110.0), two, 50.0f, 133.0);
     next.camera_ms = 110.0;
     EXPECT_TRUE(planner.plan(next, dev).leading);
+  }
+}
+
+TEST(ImpostorPlanner, TheSecondaryViewMovesAtTheSamplesVelocity) {
+  // The camera of TheLeadTakesTheVelocityBetweenTheCamerasSamples (+x at 0.01 m/ms, sampled at
+  // 0, 29 and 73 ms), planned for at 0, 33 and 70 ms with a 33 ms budget, with the secondary
+  // view on (ws 0.5, k = 4 frames). In the third frame the thesis's psi is the motion since the
+  // last frame, 0.73 - 0.29 = 0.44 m, so the secondary view stands at 0.73 + 4 * 0.44 = 2.49;
+  // from the samples it is 0.01 m/ms over a frame's budget, 33 ms (not the last frame's 37),
+  // at 0.73 + 4 * 0.33 = 2.05: where the camera is four frames on. A fourth frame with the same
+  // sample has no motion: the primary view.
+  Config c = quiet_config();
+  c.ws = 0.5f;
+  c.spare_true_fraction = -1.0f;
+  const Config r = c.resolved();
+  ASSERT_EQ(r.dead_reckoning_k, 4.0f);
+  const std::array<double, 3> sampled{0.0, 29.0, 73.0}, planned{0.0, 33.0, 70.0};
+  const auto at = [](double x) { return camera_at({static_cast<float>(x), 0, 0}); };
+  // A tree off to the right, so that its centring changes with x.
+  const std::vector<VisibleObject> objs{tree(0, {9, 0, -12})};
+  const Cylinder cyl{objs[0].centre, objs[0].radius, objs[0].height};
+  const auto tau_with_secondary_at = [&](double sec_x) {
+    return importance(r, view_importance(r, make_frame(at(0.73)), cyl),
+                      view_importance(r, make_frame(at(sec_x)), cyl), 0.0f);
+  };
+  const float thesis = tau_with_secondary_at(2.49), from_samples = tau_with_secondary_at(2.05);
+  const float last_frame = tau_with_secondary_at(0.73 + 4 * 0.37);
+  ASSERT_GT(std::abs(thesis - from_samples), 1e-3f);  // the three are told apart
+  ASSERT_GT(std::abs(last_frame - from_samples), 1e-3f);
+  for (const bool with_samples : {false, true}) {
+    RecordingDevice dev;
+    Planner planner(c);
+    const FramePlan* p = nullptr;
+    for (std::size_t i = 0; i < 3; ++i) {
+      FrameInput in = input(at(0.01 * sampled[i]), objs, 33.0f, planned[i]);
+      if (with_samples) in.camera_ms = sampled[i];
+      p = &planner.plan(in, dev);
+    }
+    EXPECT_NEAR(p->draws[0].importance, with_samples ? from_samples : thesis, 1e-5f);
+    if (!with_samples) continue;
+    FrameInput same = input(at(0.73), objs, 33.0f, 100.0);
+    same.camera_ms = 73.0;
+    EXPECT_NEAR(planner.plan(same, dev).draws[0].importance, tau_with_secondary_at(0.73), 1e-5f);
   }
 }
 
