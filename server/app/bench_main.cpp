@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -22,11 +23,13 @@
 #include "gl/context.hpp"
 #include "gl/readback.hpp"
 #include "image/image.hpp"
+#include "impostor/importance.hpp"
 
 namespace {
 
 using namespace canopy;
 using Clock = std::chrono::steady_clock;
+constexpr std::uint32_t kJitterStream = 0x6a177e5u;  // random01's third input for --camera-jitter
 
 constexpr const char* kUsage =
     R"(usage: canopy-bench --scene FILE --mode true|impostor --report FILE.json [options]
@@ -42,6 +45,13 @@ Drives a camera path over the scene offscreen (headless EGL) and writes a JSON r
   --path NAME|FILE        flythrough (default), orbit, or a keyframe JSON file
   --seed N                path seed (default: the scene's seed)
   --planner NAME          gremm (default), threshold (Schaufler 1995), roundrobin
+  --camera-rate HZ        the camera as a streaming client sends it: sampled from the path
+                          HZ times a second, each frame drawn from the newest sample that
+                          has reached it and planned with that sample's time (the server's
+                          case: frames see one new camera, or two, or none; default 0: each
+                          frame at its own time)
+  --camera-jitter MS      with --camera-rate: each sample reaches the frames 0 to MS late
+                          (uniform, fixed by --seed), as over a network (default 0)
   --reference-every N     every Nth frame also drawn as true geometry and compared (PSNR)
   --reference-shift PX    each reference also drawn true with the camera turned PX pixels
                           right and down, and compared with it: the PSNR of two correct
@@ -67,16 +77,17 @@ struct Options {
   std::string scene, report, path = "flythrough", frames_dir, frame_log, planner = "gremm";
   engine::Mode mode = engine::Mode::Impostor;
   double target_fps = 20, duration = 60, fixed_dt = 0, reference_shift = 0.25;
+  double camera_rate = 0, camera_jitter_ms = 0;
   long long width = 800, height = 600, reference_every = 0, seed = -1;
   gl::Platform platform = gl::Platform::Auto;
   bool quiet = false;
 };
 
 int parse(int argc, char** argv, Options& o) {
-  app::Args a(
-      {"scene", "mode", "report", "target-fps", "duration", "fixed-dt", "width", "height", "path",
-       "seed", "planner", "reference-every", "reference-shift", "frames", "frame-log", "gl"},
-      {"help", "quiet"});
+  app::Args a({"scene", "mode", "report", "target-fps", "duration", "fixed-dt", "width", "height",
+               "path", "seed", "planner", "reference-every", "reference-shift", "frames",
+               "frame-log", "gl", "camera-rate", "camera-jitter"},
+              {"help", "quiet"});
   if (!a.parse(argc, argv)) return std::fprintf(stderr, "canopy-bench: %s\n", a.error().c_str()), 2;
   if (a.has("help")) return std::puts(kUsage), -1;
   o.scene = a.str("scene", "");
@@ -102,8 +113,12 @@ int parse(int argc, char** argv, Options& o) {
       !a.integer("height", 16, 4096, o.height) ||
       !a.integer("reference-every", 0, 1000000, o.reference_every) ||
       !a.number("reference-shift", 0, 4, o.reference_shift) ||
-      !a.integer("seed", 0, (1ll << 53), o.seed))
+      !a.integer("seed", 0, (1ll << 53), o.seed) ||
+      !a.number("camera-rate", 0, 1000, o.camera_rate) ||
+      !a.number("camera-jitter", 0, 10000, o.camera_jitter_ms))
     return std::fprintf(stderr, "canopy-bench: %s\n", a.error().c_str()), 2;
+  if (o.camera_jitter_ms > 0 && !(o.camera_rate > 0))
+    return std::fprintf(stderr, "canopy-bench: --camera-jitter needs --camera-rate\n"), 2;
   return 0;
 }
 
@@ -146,6 +161,20 @@ bool save_png(const image::Image& img, const std::string& dir, const char* kind,
     return false;
   }
   return true;
+}
+
+// --camera-rate: the newest of the path's samples (at i / rate seconds, sample i reaching the
+// frames jitter * u_i later, u_i uniform in [0, 1) from the seed) that has reached a frame at
+// t_s; sample 0 (the start) if none has. Returns the sample's index.
+long long newest_sample(const Options& o, std::uint64_t seed, double t_s) {
+  const double jitter_s = o.camera_jitter_ms / 1000.0;
+  const auto arrival = [&](long long i) {
+    return double(i) / o.camera_rate +
+           jitter_s * double(impostor::random01(seed, std::uint64_t(i), kJitterStream));
+  };
+  long long i = (long long)std::floor(t_s * o.camera_rate);
+  while (i > 0 && arrival(i) > t_s) --i;
+  return i;
 }
 
 int run(const Options& o) {
@@ -211,6 +240,8 @@ int run(const Options& o) {
   size_t true_objects = 0, impostor_objects = 0;
   double sum_terrain = 0, sum_true = 0, sum_quads = 0, sum_tris = 0, sum_plan = 0, sum_bake = 0,
          sum_draw = 0, sum_bakes = 0, sum_critical = 0, sum_clusters = 0;
+  long long last_sample = -1, new_samples = 0;  // --camera-rate: frames with a new sample ...
+  double sum_sample_age_ms = 0;                 // ... and how old their samples were
   const app::HostSample host_before = app::sample_host();
   const Clock::time_point start = Clock::now();
   for (;;) {
@@ -222,6 +253,15 @@ int run(const Options& o) {
     engine::FrameRequest req{path.path->at(t_s),   o.mode,
                              float(o.target_fps),  ms_since(start) - excluded_ms,
                              float(last_frame_ms), {}};
+    if (o.camera_rate > 0) {
+      const long long i = newest_sample(o, seed, t_s);
+      const double sample_s = double(i) / o.camera_rate;
+      req.camera = path.path->at(sample_s);
+      req.camera_ms = sample_s * 1000.0;  // the client's time of it, as the server passes `t`
+      new_samples += i != last_sample;
+      last_sample = i;
+      sum_sample_age_ms += (t_s - sample_s) * 1000.0;
+    }
     const engine::FrameStats s = eng.render(view, req, fb);
     true_objects += s.true_draws;
     sum_tris += double(s.triangles);
@@ -348,6 +388,13 @@ int run(const Options& o) {
   j["wall_s"] = total_s;
   j["fixed_dt"] = o.fixed_dt > 0 ? nlohmann::json(o.fixed_dt) : nlohmann::json(nullptr);
   j["frames"] = frames;
+  j["camera"] = o.camera_rate > 0
+                    ? nlohmann::json{{"rate_hz", o.camera_rate},
+                                     {"jitter_ms", o.camera_jitter_ms},
+                                     {"frames_with_new_sample", new_samples},
+                                     {"sample_age_ms_mean",
+                                      sum_sample_age_ms / double(std::max(1ll, frames))}}
+                    : nlohmann::json(nullptr);
   j["fps"] = {
       {"mean", total_s > 0 ? double(frames) / total_s : 0.0},
       {"median", 1000.0 / std::max(1e-6, percentile(frame_ms, 0.5))},

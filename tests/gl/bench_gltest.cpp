@@ -50,7 +50,10 @@ TEST(BenchCli, UsageErrorsExitTwoWithOneLine) {
         "--scene s.json --report r.json --planner best", "--scene s.json --report r.json --bogus 1",
         "--scene s.json --report r.json --duration",
         "--scene s.json --report r.json --reference-shift -1",
-        "--scene s.json --report r.json --reference-shift 5"}) {
+        "--scene s.json --report r.json --reference-shift 5",
+        "--scene s.json --report r.json --camera-rate -1",
+        "--scene s.json --report r.json --camera-rate 2000",
+        "--scene s.json --report r.json --camera-jitter 5"}) {
     const Exec r = run(args);
     EXPECT_EQ(r.code, 2) << args << ": " << r.output;
     EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << args << ": " << r.output;
@@ -197,6 +200,45 @@ TEST(BenchCli, ShortImpostorRunWritesTheWholeReport) {
   EXPECT_GE(shifted["psnr_box4_db_mean"].get<double>(),
             shifted["psnr_db_mean"].get<double>() - 0.01);
   fs::remove_all(dir);
+}
+
+// --camera-rate: frames at 10 a second (--fixed-dt 0.1) from a camera sampled 4 times a second
+// (at 0, 0.25, 0.5 ... s) are drawn from the newest sample, so 8 of the 20 frames have a new
+// one (at 0, 0.3, 0.5, 0.8, 1.0, 1.3, 1.5 and 1.8 s) and a frame's sample is 0, 100, 200, 50
+// or 150 ms old in turn: 100 ms on average. Only frames with a new sample can lead (the planner
+// has the samples' times), the first two not (no velocity, then none to compare it with).
+TEST(BenchCli, CameraRateDrawsEachFrameFromTheNewestSample) {
+  namespace fs = std::filesystem;
+  const fs::path report =
+      fs::temp_directory_path() / ("canopy-bench-rate-" + std::to_string(getpid()) + ".json");
+  const std::string common =
+      "--scene server/scenes/thesis-4k-80.json --mode impostor --fixed-dt 0.1 "
+      "--duration 2 --width 96 --height 64 --quiet --report " +
+      report.string();
+  Exec r = run(common + " --camera-rate 4");
+  ASSERT_EQ(r.code, 0) << r.output;
+  nlohmann::json j = nlohmann::json::parse(std::ifstream(report));
+  ASSERT_TRUE(j["camera"].is_object()) << j.dump();
+  EXPECT_EQ(j["camera"]["frames_with_new_sample"], 8);
+  EXPECT_NEAR(j["camera"]["sample_age_ms_mean"].get<double>(), 100.0, 1e-6);
+  EXPECT_GT(j["lead_fraction"].get<double>(), 0.0);
+  EXPECT_LE(j["lead_fraction"].get<double>(), 6.0 / 20.0 + 1e-9);
+  // Sampled as often as the frames but up to 150 ms late: some frames see no new sample, and
+  // the samples drawn are older than the frames' own times.
+  r = run(common + " --camera-rate 10 --camera-jitter 150");
+  ASSERT_EQ(r.code, 0) << r.output;
+  j = nlohmann::json::parse(std::ifstream(report));
+  EXPECT_DOUBLE_EQ(j["camera"]["jitter_ms"].get<double>(), 150.0);
+  EXPECT_LT(j["camera"]["frames_with_new_sample"].get<int>(), 20);
+  EXPECT_GT(j["camera"]["frames_with_new_sample"].get<int>(), 5);
+  EXPECT_GT(j["camera"]["sample_age_ms_mean"].get<double>(), 0.0);
+  EXPECT_LT(j["camera"]["sample_age_ms_mean"].get<double>(), 250.0);
+  // Off by default: each frame at its own time.
+  r = run(common);
+  ASSERT_EQ(r.code, 0) << r.output;
+  j = nlohmann::json::parse(std::ifstream(report));
+  EXPECT_TRUE(j["camera"].is_null());
+  fs::remove(report);
 }
 
 // floor_bound_fraction counts the frames whose draws alone exceed the budget: none at a loose
