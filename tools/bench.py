@@ -198,6 +198,7 @@ set output '%s.png'
 set title 'Speed/accuracy trade: %s (true geometry: %.2f FPS)'
 set xlabel 'achieved frame rate (FPS)'
 set ylabel 'failure rate (%%)'
+set yrange [0:%g]
 set y2label 'PSNR vs true geometry (dB)'
 set ytics nomirror
 set y2tics
@@ -206,7 +207,10 @@ set key top left
 plot '%s.dat' using 2:3 with linespoints lw 2 pt 7 title 'failure rate', \\
      '' using 2:4 axes x1y2 with linespoints lw 2 pt 5 title 'PSNR', \\
      '' using 2:3:(sprintf('%%g', $1)) with labels offset 0,1 notitle
-""" % (base, os.path.basename(scene), t["fps"]["mean"], base)
+""" % (base, os.path.basename(scene), t["fps"]["mean"],
+       # From 0 and at least to the thesis's "hardly noticeable" 0.5 %: an all-zero column
+       # would otherwise be an empty range.
+       max(0.5, 1.15 * max(r[2] for r in rows)), base)
     subprocess.run(["gnuplot"], input=gp.encode(), check=True)
     print("\n".join(table) + "\n\n%s\nwritten: %s.md, %s.png" % (
         footer(), os.path.relpath(base, ROOT), os.path.relpath(base, ROOT)))
