@@ -388,13 +388,6 @@ int run(const Options& o) {
   j["wall_s"] = total_s;
   j["fixed_dt"] = o.fixed_dt > 0 ? nlohmann::json(o.fixed_dt) : nlohmann::json(nullptr);
   j["frames"] = frames;
-  j["camera"] = o.camera_rate > 0
-                    ? nlohmann::json{{"rate_hz", o.camera_rate},
-                                     {"jitter_ms", o.camera_jitter_ms},
-                                     {"frames_with_new_sample", new_samples},
-                                     {"sample_age_ms_mean",
-                                      sum_sample_age_ms / double(std::max(1ll, frames))}}
-                    : nlohmann::json(nullptr);
   j["fps"] = {
       {"mean", total_s > 0 ? double(frames) / total_s : 0.0},
       {"median", 1000.0 / std::max(1e-6, percentile(frame_ms, 0.5))},
@@ -409,6 +402,11 @@ int run(const Options& o) {
   const double nf = double(std::max(1ll, frames));
   j["triangles_per_frame"] = sum_tris / nf;
   j["terrain_triangles_per_frame"] = sum_terrain / nf;
+  j["camera"] = o.camera_rate > 0 ? nlohmann::json{{"rate_hz", o.camera_rate},
+                                                   {"jitter_ms", o.camera_jitter_ms},
+                                                   {"frames_with_new_sample", new_samples},
+                                                   {"sample_age_ms_mean", sum_sample_age_ms / nf}}
+                                  : nlohmann::json(nullptr);
   j["triangles_per_second"] = total_s > 0 ? sum_tris / total_s : 0.0;
   const double nt = double(std::max(1ll, timed_frames));
   // Times: means over the timed frames, whose parts are exact (on llvmpipe those frames also

@@ -1111,7 +1111,7 @@ void Planner::finish_accounting(float charged_overhead) {
   plan_.carry_out_ms = std::clamp(left, 0.0f, max_carry_out_ms());
 }
 
-float Planner::reckoning_frames(const FrameInput& in, double camera_ms, float budget_ms) const {
+float Planner::reckoning_frames(bool sampled, double camera_ms, float budget_ms) const {
   // Eq 5.4's psi is the camera's motion over one frame, and the secondary view k of them on.
   // Given the camera's sample times, that is its velocity between samples times k frames of
   // the budget: a frame's motion seen between frames swings with how many samples fell between
@@ -1119,7 +1119,6 @@ float Planner::reckoning_frames(const FrameInput& in, double camera_ms, float bu
   // have. Without sample times (camera_ms = now_ms), the thesis's psi.
   const float k = cfg_.dead_reckoning_k;
   const double sample_dt = camera_ms - prev_camera_ms_;
-  const bool sampled = in.camera_ms && std::isfinite(*in.camera_ms);
   if (!sampled || !(sample_dt > 0.0) || !(budget_ms > 0.0f)) return k;
   const double scaled = static_cast<double>(k) * (static_cast<double>(budget_ms) / sample_dt);
   return std::isfinite(scaled) ? static_cast<float>(std::min(scaled, kMaxReckoningFrames)) : k;
@@ -1146,12 +1145,13 @@ const FramePlan& Planner::plan(const FrameInput& in, Device& dev) {
   device_ms_ = 0.0f;
 
   cam_ = make_frame(in.camera);
-  const double camera_ms = in.camera_ms && std::isfinite(*in.camera_ms) ? *in.camera_ms : now_ms_;
+  const bool sampled = in.camera_ms && std::isfinite(*in.camera_ms);
+  const double camera_ms = sampled ? *in.camera_ms : now_ms_;
   const float budget = std::isfinite(in.budget_ms) ? std::clamp(in.budget_ms, 0.0f, 1e6f) : 0.0f;
   sec_differs_ = false;
   if (has_prev_ && cfg_.ws > 0.0f) {
     const Camera sec =
-        secondary_view(prev_camera_, in.camera, reckoning_frames(in, camera_ms, budget));
+        secondary_view(prev_camera_, in.camera, reckoning_frames(sampled, camera_ms, budget));
     sec_differs_ = sec.position != in.camera.position || sec.forward != in.camera.forward ||
                    sec.up != in.camera.up;
     sec_cam_ = make_frame(sec);

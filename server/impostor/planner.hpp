@@ -255,7 +255,8 @@ class Planner {
   [[nodiscard]] const ObjState* find_state(std::uint32_t object) const;  // never grows
   ObjState* grow_states(std::uint32_t object);  // state_of's slow path
   // dead_reckoning_k for this frame: psi of eq 5.4 from the camera's velocity between samples
-  float reckoning_frames(const FrameInput& in, double camera_ms, float budget_ms) const;
+  // (`sampled`: the caller gave camera_ms, finite)
+  float reckoning_frames(bool sampled, double camera_ms, float budget_ms) const;
   void init_lod_defaults();
 
   Config cfg_;
