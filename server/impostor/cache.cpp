@@ -179,6 +179,7 @@ inline float Cache::evaluate(const CacheEntry& e, const FitQuery& q, const Prepa
   const float base = base_quality(e, q, p);
   if (base + w_dir_ <= to_beat) return 0.0f;  // even a perfect direction would not beat it
   const float a = view_angle(q.vo, e.dir_model);
+  if (!(a < q.max_angle_rad)) return 0.0f;
   const float dir = a < k_rad_ ? 1.0f - a * inv_k_rad_ : 0.0f;
   return std::clamp(base + w_dir_ * dir, 0.0f, 1.0f);
 }

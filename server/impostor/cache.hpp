@@ -76,6 +76,9 @@ struct FitQuery {
   float ri_star = 0.0f;      // optimal texels now (eq 5.16)
   EntryId hint = kNoEntry;   // a likely good fit (last frame's): speeds the search up
   float hint_margin = 0.0f;  // the hint is kept unless another entry beats it by more (hysteresis)
+  // Entries at this angle from vo or more (radians) are unusable, as those beyond k_dir are
+  // (their quality is still the usual one): the planner's failure rule (Config::failure_frames)
+  float max_angle_rad = 4.0f;
 };
 
 struct Fit {

@@ -68,6 +68,7 @@ const std::vector<Field>& fields() {
       {"worst_weight", &Config::worst_weight, 1.0, true, 0.0, 100.0},
       {"lead_max_ms", &Config::lead_max_ms, 500.0, true, 0.0, 1e5},
       {"lead_quality", &Config::lead_quality, 0.95, false, 0.5, 1.0},
+      {"failure_frames", &Config::failure_frames, 1.0, true, 0.0, 1000.0},
       {"carry_max_fraction", &Config::carry_max_fraction, 0.5, true, 0.0, 100.0},
       {"debt_max_fraction", &Config::debt_max_fraction, 2.0, true, 0.0, 100.0},
       {"min_bakes_per_frame", &Config::min_bakes_per_frame, 1.0, true, 0.0, 1024.0},

@@ -117,6 +117,14 @@ struct Config {
   // 27th run) [off: rendered from the camera, as the thesis does]                (default 500)
   float lead_max_ms = 0;
   float lead_quality = 0;  // ... the quality a leading bake may start at           (default 0.95)
+  // GREMM: an object shows an impostor failure_angle_deg or more off its view (GREMM.md §10: a
+  // failure once shown two frames running) this many frames in a row at most; then it may use
+  // only impostors nearer its view, so it is baked (it has no impostor: the never-starve floor
+  // counts it) or drawn true at its coarsest LOD, and stays so until one is nearer. k_dir
+  // tolerates up to 20 degrees: such impostors are usable, just never two frames running.
+  // Taking k_dir down to 18 instead lowers every impostor's direction quality and cost
+  // thesis-23k-160 0.2 dB (docs/results.md, 29th-30th runs) [off: the thesis's rule] (default 1)
+  int failure_frames = 0;
   float carry_max_fraction = 0;  // carried time bounded by this * frame budget [off] (default 0.5)
   // Time owed by frames that ran over their allotment (measured, see FrameInput::last_frame_ms)
   // is carried up to this * budget, so the mean frame time meets the budget even when the

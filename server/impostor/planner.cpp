@@ -78,6 +78,9 @@ struct Planner::Work {
   float served_q = 0.0f;  // > 0: a bake chosen this frame for another object serves it this well
   bool baked = false;
   bool rematched = false;  // rematch() has seen this frame's bakes (it runs once)
+  // It showed impostors failure_angle_deg or more off failure_frames frames running: only
+  // nearer ones are usable this frame (Config::failure_frames; query_of() says so)
+  bool guarded = false;
   Fit fit;
 };
 
@@ -100,6 +103,9 @@ struct Planner::ObjState {
   float cs = 1.0f;
   float sn = 0.0f;
   bool yaw_valid = false;
+  // Frames running it showed an impostor failure_angle_deg or more off its view, or was drawn
+  // true while guarded (Config::failure_frames)
+  std::uint16_t over_run = 0;
 };
 
 // One helper thread: run(n, f) has [0, n) done in blocks of kBlock, the caller calling f(lo, hi, 0)
@@ -176,7 +182,7 @@ class Planner::Helper {
 
 Planner::Planner(const Config& cfg, Cache& shared)
     : cfg_(cfg.resolved()), cost_(cfg_), cache_(shared) {
-  init_lod_defaults();
+  init_derived();
 }
 
 Planner::Planner(const Config& cfg)
@@ -184,10 +190,13 @@ Planner::Planner(const Config& cfg)
       cost_(cfg_),
       own_cache_(std::make_unique<Cache>(cfg_)),
       cache_(*own_cache_) {
-  init_lod_defaults();
+  init_derived();
 }
 
-void Planner::init_lod_defaults() {
+void Planner::init_derived() {
+  // As Metrics tells a failure: an angle at least failure_angle_deg, less a relative 1e-6.
+  failure_rad_ = glm::radians(cfg_.failure_angle_deg) * (1.0f - 1e-6f);
+  cos_failure_ = std::cos(failure_rad_);
   for (int lod = 0; lod < CostModel::kMaxLods; ++lod) {
     default_lod_quality_[static_cast<std::size_t>(lod)] = lod_quality(lod, cfg_.lod_quality_step);
   }
@@ -236,7 +245,9 @@ Planner::ObjState* Planner::grow_states(std::uint32_t object) {
 }
 
 FitQuery Planner::query_of(const Work& w) const {
-  return FitQuery{w.o->model, w.vo, w.d, w.c, w.ri_star};
+  FitQuery q{w.o->model, w.vo, w.d, w.c, w.ri_star};
+  if (w.guarded) q.max_angle_rad = failure_rad_;
+  return q;
 }
 
 // --- analysis: importance, critical objects, best cached impostor ------------------------------
@@ -283,6 +294,8 @@ void Planner::analyse_one(const VisibleObject& o, Work& w, LookupTally& tally) c
     estimate_draw(w, st);
     return;
   }
+  w.guarded = cfg_.failure_frames > 0 && cfg_.planner == PlannerKind::gremm && st &&
+              st->last_frame + 1 == frame_ && st->over_run >= cfg_.failure_frames;
   FitQuery q = query_of(w);
   const bool shown = st && st->last_frame + 1 == frame_ && st->cur.kind == Kind::impostor;
   if (shown && g1 == 0.0f && g2 == 0.0f) {
@@ -1068,6 +1081,7 @@ void Planner::assign() {
     }
     st->cur = rep;
     st->last_frame = frame_;
+    st->over_run = next_over_run(w, rep, d, continuing ? st->over_run : 0);
     Representation& prev = st->fade.prev;
     if (prev.kind == Kind::impostor && !cache_.valid(prev.entry)) prev = {};
     if (prev.kind != Kind::none) {
@@ -1085,6 +1099,23 @@ void Planner::assign() {
   plan_.scene_quality = sq.value(cfg_);
   plan_.quality_min = sq.min();
   plan_.quality_mean = sq.mean();
+}
+
+// The failure rule's count for an object shown as `rep` (Config::failure_frames): one more for
+// an impostor failure_angle_deg or more off (as Metrics tells a failure), kept while it is drawn
+// true because it was guarded (so it does not go back to such an impostor the frame after, and
+// flicker), 0 otherwise.
+std::uint16_t Planner::next_over_run(const Work& w, const Representation& rep, const DrawItem& d,
+                                     std::uint16_t run) const {
+  if (cfg_.failure_frames <= 0 || cfg_.planner != PlannerKind::gremm) return 0;
+  if (rep.kind == Kind::impostor) {
+    // The dot decides unless it is within rounding of the angle (acos only there).
+    const float dot = glm::dot(w.vo, d.render_dir_model);
+    const bool over =
+        dot < cos_failure_ + 1e-5f && angle_between(w.vo, d.render_dir_model) >= failure_rad_;
+    return over ? static_cast<std::uint16_t>(std::min<int>(run + 1, 0xffff)) : 0;
+  }
+  return w.guarded && !w.critical ? run : 0;
 }
 
 float Planner::carry_in(const FrameInput& in, float budget) const {

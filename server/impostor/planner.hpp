@@ -18,10 +18,12 @@
 //   the camera inside/on their cylinder or within critical_distance_factor*c, are CRITICAL and
 //   drawn true at LOD 0; every other object is matched to its best cached impostor (cache.hpp;
 //   an object outside both the view and the secondary view keeps the impostor it showed, with
-//   its quality re-evaluated, instead of searching); with GREMM, NEAR objects, in view within
-//   near_true_factor*c, are made critical as well, nearest first, while the free time less the
-//   bake floor holds them (promote_near(); one drawn true last frame keeps its place without
-//   the floor);
+//   its quality re-evaluated, instead of searching); with GREMM, an object that showed an
+//   impostor failure_angle_deg or more off its view failure_frames frames running (GREMM.md
+//   §10's failure, at 2) may use only nearer ones (it is baked, or drawn true, until one is);
+//   with GREMM, NEAR objects, in view within near_true_factor*c, are made critical as well,
+//   nearest first, while the free time less the bake floor holds them (promote_near(); one
+//   drawn true last frame keeps its place without the floor);
 //   free time = budget + carried time - planner overhead (measured with steady_clock) -
 //   estimated draw time; candidates = per impostor in use the object with the largest
 //   (1-q)*tau and (Config::worst_weight) its lowest-quality user, plus every object with no
@@ -240,6 +242,8 @@ class Planner {
   void note_candidate(std::uint32_t wi);
   void assign();
   void finish_accounting(float charged_overhead);
+  [[nodiscard]] std::uint16_t next_over_run(const Work& w, const Representation& rep,
+                                            const DrawItem& d, std::uint16_t run) const;
   [[nodiscard]] float carry_in(const FrameInput& in, float budget) const;
   // The most this frame can carry to the next: carry_max_fraction * budget.
   [[nodiscard]] float max_carry_out_ms() const;
@@ -257,10 +261,12 @@ class Planner {
   // dead_reckoning_k for this frame: psi of eq 5.4 from the camera's velocity between samples
   // (`sampled`: the caller gave camera_ms, finite)
   float reckoning_frames(bool sampled, double camera_ms, float budget_ms) const;
-  void init_lod_defaults();
+  void init_derived();  // what the constructors take from cfg_: LOD defaults, the failure angle
 
   Config cfg_;
   CostModel cost_;
+  float failure_rad_ = 0.0f;  // Config::failure_angle_deg as Metrics compares it (init_derived)
+  float cos_failure_ = 1.0f;
   std::unique_ptr<Cache> own_cache_;  // null when the cache is shared
   Cache& cache_;
   FramePlan plan_;

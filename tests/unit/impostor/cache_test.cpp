@@ -78,11 +78,19 @@ TEST(ImpostorCache, BestFitQualityByHand) {
   EXPECT_NEAR(f.quality, 0.787037f, 1e-4f);
   // 25 degrees off is beyond k_dir = 20: no usable fit.
   EXPECT_EQ(cache.best_fit({0, yawed(25), 10.0f, 2.0f, 20.0f}).id, kNoEntry);
+  // A query's own angle limit (the planner's failure rule) takes 10 degrees off too, at its
+  // usual quality below it.
+  FitQuery limited = q;
+  limited.max_angle_rad = glm::radians(10.0f);
+  EXPECT_EQ(cache.best_fit(limited).id, kNoEntry);
+  EXPECT_FLOAT_EQ(cache.quality_of(id, limited), 0.0f);
+  limited.max_angle_rad = glm::radians(10.5f);
+  EXPECT_NEAR(cache.best_fit(limited).quality, 0.787037f, 1e-4f);
   // Another model never matches.
   EXPECT_EQ(cache.best_fit({1, yawed(0), 20.0f, 2.0f, 20.0f}).id, kNoEntry);
   const CacheStats s = cache.stats();
-  EXPECT_EQ(s.hits, 1u);
-  EXPECT_EQ(s.misses, 2u);
+  EXPECT_EQ(s.hits, 2u);
+  EXPECT_EQ(s.misses, 3u);
   EXPECT_EQ(s.entries, 1u);
   EXPECT_EQ(s.bytes, 5462u);
 }

@@ -15,6 +15,7 @@ TEST(ImpostorConfig, ZeroMeansDefault) {
   EXPECT_FLOAT_EQ(r.k_dir_deg, 20.0f);
   EXPECT_FLOAT_EQ(r.index_bin_deg, 20.0f);  // follows k_dir
   EXPECT_FLOAT_EQ(r.failure_angle_deg, 18.0f);
+  EXPECT_EQ(r.failure_frames, 1);
   EXPECT_FLOAT_EQ(r.cache_mb, 64.0f);
   EXPECT_EQ(r.min_texels, 32);
   EXPECT_EQ(r.max_texels, 512);
@@ -81,6 +82,9 @@ TEST(ImpostorConfig, NegativeSwitchesOffOnlyWhereAllowed) {
   spare.spare_true_keep = -1.0f;      // not [off]
   EXPECT_FLOAT_EQ(spare.resolved().spare_true_fraction, 0.0f);
   EXPECT_FLOAT_EQ(spare.resolved().spare_true_keep, 1.5f);
+  Config fail;
+  fail.failure_frames = -1;  // [off]: the thesis's rule, such impostors shown frame after frame
+  EXPECT_EQ(fail.resolved().failure_frames, 0);
   Config all;
   all.all_true_fraction = -1.0f;  // [off]: the view is never drawn all true for fitting
   EXPECT_FLOAT_EQ(all.resolved().all_true_fraction, 0.0f);

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "impostor/importance.hpp"
+#include "impostor/metrics.hpp"
 #include "impostor/recording_device.hpp"
 
 namespace canopy::impostor {
@@ -1471,6 +1472,76 @@ TEST(ImpostorPlanner, ATreeDrawnTrueWithSpareTimeKeepsItsPlaceAgainstAMarginally
     EXPECT_LT(p2.draws[4].importance, 1.2f * p2.draws[5].importance);
     EXPECT_EQ(finer(p2), std::vector<std::uint32_t>{keep == 0.0f ? 5u : 4u}) << "keep " << keep;
   }
+}
+
+// One tree 50 m ahead, baked from the origin; then the camera circles it by `deg` (same
+// distance, looking at it), with no time for a bake (no floor, no forced bake, no carry).
+struct OrbitRun {
+  std::vector<Kind> shown;  // what the tree showed, frame by frame after the bake
+  std::uint64_t failures = 0;
+  std::size_t bakes = 0;  // after the first frame
+};
+OrbitRun orbit_after_a_bake(float deg, int failure_frames, int frames, float last_budget = 0.5f) {
+  Config c = quiet_config();
+  c.failure_frames = failure_frames;
+  c.min_bakes_per_frame = -1;
+  c.min_bake_fraction = -1.0f;
+  c.carry_max_fraction = -1.0f;
+  c.spare_true_fraction = -1.0f;
+  c.lead_max_ms = -1.0f;
+  Planner planner(c);
+  Metrics metrics(c);
+  RecordingDevice dev;
+  const glm::vec3 centre{0.0f, 0.0f, -50.0f};
+  const std::vector<VisibleObject> objs{tree(0, centre)};
+  const FramePlan& p0 = planner.plan(input(camera_at({0, 0, 0}), objs, 100.0f), dev);
+  EXPECT_EQ(p0.bakes.size(), 1u);
+  metrics.observe(p0);
+  const float a = glm::radians(deg);
+  const glm::vec3 eye = centre + 50.0f * glm::vec3(std::sin(a), 0.0f, std::cos(a));
+  OrbitRun r;
+  for (int f = 1; f <= frames; ++f) {
+    const float budget = f == frames ? last_budget : 0.5f;
+    const FramePlan& p = planner.plan(
+        input(camera_at(eye, glm::normalize(centre - eye)), objs, budget, 16.0 * f), dev);
+    metrics.observe(p);
+    r.shown.push_back(p.draws[0].current.kind);
+    if (p.draws[0].current.kind == Kind::true_geometry) {
+      EXPECT_TRUE(p.draws[0].fallback);
+    }
+    r.bakes += p.bakes.size();
+  }
+  r.failures = metrics.report().failures;
+  return r;
+}
+
+TEST(ImpostorPlanner, AnImpostorPastTheFailureAngleIsShownOneFrameAtMost) {
+  using enum Kind;
+  // 19 degrees off: within k_dir (20), so usable (gamma_dir 0.05), but at the failure angle
+  // (18): the thesis's rule shows it every frame, a failure from the second one on.
+  const OrbitRun thesis = orbit_after_a_bake(19.0f, -1, 4);
+  EXPECT_EQ(thesis.shown, (std::vector<Kind>{impostor, impostor, impostor, impostor}));
+  EXPECT_EQ(thesis.failures, 3u);
+  EXPECT_EQ(thesis.bakes, 0u);
+  // The default (failure_frames 1) shows it one frame, then draws the tree true (no time for
+  // a bake), and keeps it true rather than flicker back to the impostor.
+  const OrbitRun guarded = orbit_after_a_bake(19.0f, 0, 4);
+  EXPECT_EQ(guarded.shown,
+            (std::vector<Kind>{impostor, true_geometry, true_geometry, true_geometry}));
+  EXPECT_EQ(guarded.failures, 0u);
+  // Two frames allowed: a failure (the thesis's definition), then true.
+  const OrbitRun two = orbit_after_a_bake(19.0f, 2, 4);
+  EXPECT_EQ(two.shown, (std::vector<Kind>{impostor, impostor, true_geometry, true_geometry}));
+  EXPECT_EQ(two.failures, 1u);
+  // 17 degrees off is no failure: the impostor stays.
+  EXPECT_EQ(orbit_after_a_bake(17.0f, 0, 4).shown,
+            (std::vector<Kind>{impostor, impostor, impostor, impostor}));
+  // With time for a bake, the guarded tree (no usable impostor: q_old = 0) is baked, and shows
+  // the new impostor from the camera.
+  const OrbitRun baked = orbit_after_a_bake(19.0f, 0, 3, 100.0f);
+  EXPECT_EQ(baked.shown, (std::vector<Kind>{impostor, true_geometry, impostor}));
+  EXPECT_EQ(baked.bakes, 1u);
+  EXPECT_EQ(baked.failures, 0u);
 }
 
 }  // namespace
