@@ -171,7 +171,9 @@ struct Config {
 
   // --- transitions and metrics ------------------------------------------------------------
   float transition_ms = 0;      // cross-fade time between representations [off] (default 250)
-  float failure_angle_deg = 0;  // impostor failure / pop angle, GREMM §10  (default 18)
+  // Impostor failure / pop angle, GREMM §10, for Metrics, and for the planner's failure rule
+  // (failure_frames): a smaller angle makes GREMM re-bake sooner, not just count more (default 18)
+  float failure_angle_deg = 0;
 
   // Every 0 replaced by its default, every [off] negative by 0, everything clamped into range.
   // Idempotent: resolving a resolved Config returns it unchanged.
