@@ -77,6 +77,8 @@ struct FrameStats {
   uint32_t clusters = 0;  // far clusters planned as one object (cluster impostors)
   bool floor_bound = false;  // impostored: FramePlan::floor_bound
   bool leading = false;      // impostored: FramePlan::leading
+  // impostored: this frame's impostor failures and pops (GREMM.md §10, impostor::Metrics)
+  uint32_t failures = 0, pops = 0;
   size_t triangles = 0;
   size_t terrain_triangles = 0;  // terrain triangles submitted (the tiles in view)
   float scene_quality = 1.0f;

@@ -151,10 +151,10 @@ std::vector<double> time_buckets() {
   return {0.001, 0.002, 0.003, 0.005, 0.0075, 0.01, 0.015, 0.02, 0.033, 0.05, 0.075, 0.1, 0.2, 0.5, 1.0};
 }
 void counter(std::string& out, const char* name, const char* help, std::uint64_t v, const char* type = "counter") {
-  char line[320];
-  std::snprintf(line, sizeof line, "# HELP %s %s\n# TYPE %s %s\n%s %llu\n", name, help, name, type, name,
-                static_cast<unsigned long long>(v));
-  out += line;
+  // Appended piece by piece: a long help text is never cut (nor, with it, the value).
+  out.append("# HELP ").append(name).append(" ").append(help).append("\n# TYPE ").append(name);
+  out.append(" ").append(type).append("\n").append(name).append(" ").append(std::to_string(v));
+  out.append("\n");
 }
 }  // namespace
 
@@ -190,6 +190,9 @@ void ServerMetrics::render_parts(const RenderParts& parts) {
   if (parts.floor_bound) ++floor_bound_;
   if (parts.leading) ++leading_;
   if (parts.scene_quality) scene_quality_.observe(*parts.scene_quality);
+  impostors_shown_ += parts.impostors;
+  failures_ += parts.failures;
+  pops_ += parts.pops;
 }
 
 void ServerMetrics::frame_dropped() {
@@ -266,6 +269,17 @@ std::string ServerMetrics::prometheus(int sessions, int capacity) const {
           "Frames rendered while the camera moved steadily, so that their impostors were baked "
           "ahead of it (impostors.lead_max_ms).",
           leading_);
+  counter(out, "canopy_impostors_shown_total",
+          "Impostors drawn, summed over the frames rendered (the failure rate's denominator).",
+          impostors_shown_);
+  counter(out, "canopy_impostor_failures_total",
+          "Impostor failures (GREMM.md §10): a tree shown an impostor failure_angle_deg or more "
+          "off its view two frames running; failures / shown is the thesis's failure rate.",
+          failures_);
+  counter(out, "canopy_impostor_pops_total",
+          "Impostor pops (GREMM.md §10): a tree switched between impostors rendered "
+          "failure_angle_deg or more apart from one frame to the next (cross-faded).",
+          pops_);
   counter(out, "canopy_frames_dropped_total", "Frames replaced by a newer one before sending.", frames_dropped_);
   counter(out, "canopy_bytes_sent_total", "Binary frame bytes written.", bytes_sent_);
   counter(out, "canopy_impostor_cache_bytes", "Impostor cache bytes, all views.", cache_bytes_, "gauge");

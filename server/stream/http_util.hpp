@@ -86,6 +86,8 @@ class ServerMetrics {
     bool floor_bound = false;  // the plan's draws alone exceeded the budget
     bool leading = false;      // the plan's bakes lead the camera (impostor::FramePlan::leading)
     std::optional<double> scene_quality = std::nullopt;  // impostored frames: the plan's (eq 5.7)
+    // impostored frames: impostors drawn, and GREMM.md §10's failures and pops among them
+    std::uint32_t impostors = 0, failures = 0, pops = 0;
   };
   // Render thread, every frame rendered (sent or not). Empty parts are not observed.
   void render_parts(const RenderParts& parts);
@@ -107,6 +109,7 @@ class ServerMetrics {
   std::uint64_t frames_sent_ = 0, frames_dropped_ = 0, bytes_sent_ = 0;
   std::uint64_t sessions_total_ = 0, rejected_full_ = 0, rejected_auth_ = 0, protocol_errors_ = 0;
   std::uint64_t timed_out_ = 0, nonfinite_ = 0, latched_ = 0, floor_bound_ = 0, leading_ = 0;
+  std::uint64_t impostors_shown_ = 0, failures_ = 0, pops_ = 0;
   std::uint64_t cache_bytes_ = 0, cache_entries_ = 0, atlas_bytes_ = 0, budget_bytes_ = 0;
   Histogram frame_, render_, encode_, latency_;
   Histogram plan_, bake_, draw_, readback_, latch_wait_, scene_quality_;

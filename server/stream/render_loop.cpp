@@ -254,7 +254,12 @@ void RenderLoop::render_main() {
     parts.readback_s = ms_between(tr, t1) / 1000.0;
     parts.floor_bound = st.floor_bound;
     parts.leading = st.leading;
-    if (req.mode == engine::Mode::Impostor) parts.scene_quality = st.scene_quality;
+    if (req.mode == engine::Mode::Impostor) {
+      parts.scene_quality = st.scene_quality;
+      parts.impostors = st.impostors;
+      parts.failures = st.failures;
+      parts.pops = st.pops;
+    }
     metrics_.render_parts(parts);
     vit->second.last_frame_ms = float(job.render_ms);
     prev_end = t1;

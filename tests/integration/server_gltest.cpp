@@ -73,7 +73,9 @@ TEST_F(ServerTest, HealthzAndMetricsRespond) {
         "canopy_bytes_sent_total ", "canopy_impostor_cache_bytes ",
         "canopy_impostor_cache_entries ", "canopy_impostor_texture_bytes ",
         "canopy_impostor_budget_bytes ", "canopy_frames_floor_bound_total ",
-        "canopy_frames_leading_total ", "canopy_render_scene_quality_count "})
+        "canopy_frames_leading_total ", "canopy_render_scene_quality_count ",
+        "canopy_impostors_shown_total ", "canopy_impostor_failures_total ",
+        "canopy_impostor_pops_total "})
     EXPECT_NE(m.body.find(name), std::string::npos) << name;
 }
 
@@ -281,15 +283,18 @@ TEST_F(ServerTest, SlowClientDoesNotStallOthers) {
 
 // A viewer moving at 2 m/s, sampling its camera 45 times a second, on its own server at 30 FPS
 // for 3 s. Each camera is sent up to `jitter_ms` after it was sampled (seeded, uniform: what a
-// network adds), with the sample's time as `t` if `send_t`. Returns {frames led, impostored
-// frames rendered} from /metrics.
-std::pair<double, double> lead_share(bool send_t, int jitter_ms) {
+// network adds), with the sample's time as `t` if `send_t`. Returns, from /metrics, frames led,
+// impostored frames rendered, impostors shown and failures among them.
+struct Lead {
+  double leading = 0, frames = 0, shown = 0, failures = 0;
+};
+Lead lead_share(bool send_t, int jitter_ms) {
   itest::ServerProcess srv;
   Session s;
   if (!srv.start({"--scene", tiny_scene(), "--target-fps", "30"}) || !s.hello(srv.port()) ||
       !s.any_frame()) {
     ADD_FAILURE() << "no server, session or first frame";
-    return {0.0, 0.0};
+    return {};
   }
   const auto m0 = itest::http_request(srv.port(), "GET", "/metrics");
   std::mt19937 rng(7);
@@ -317,7 +322,8 @@ std::pair<double, double> lead_share(bool send_t, int jitter_ms) {
   const auto delta = [&](const char* name) {
     return itest::metric_value(m1.body, name) - itest::metric_value(m0.body, name);
   };
-  return {delta("canopy_frames_leading_total"), delta("canopy_render_scene_quality_count")};
+  return {delta("canopy_frames_leading_total"), delta("canopy_render_scene_quality_count"),
+          delta("canopy_impostors_shown_total"), delta("canopy_impostor_failures_total")};
 }
 
 TEST(ServerLead, SteadyCamerasLeadTheBakes) {
@@ -325,18 +331,25 @@ TEST(ServerLead, SteadyCamerasLeadTheBakes) {
   // velocity between the cameras' samples (here their arrivals: no `t`), so the motion is
   // steady in most impostored frames; between the frames' own times it would seem to change
   // speed by half from one frame to the next, and fail the 25 % test in most of them.
-  const auto [leading, frames] = lead_share(false, 0);
+  const auto [leading, frames, shown, failures] = lead_share(false, 0);
   EXPECT_GT(frames, 10.0) << "impostored frames rendered in 3 s";
   EXPECT_GE(leading, 0.6 * frames) << leading << " of " << frames << " frames led";
+  // The planner never shows an impostor past the failure angle two frames running
+  // (impostors.failure_frames), so the service counts impostors and no failures. (Most of
+  // these 16 trees' frames fit true: few impostors are shown.)
+  EXPECT_GT(shown, 0.0) << "impostors shown";
+  EXPECT_EQ(failures, 0.0);
 }
 
 TEST(ServerLead, TheClientsTimeOutlastsNetworkJitter) {
   // Sent up to 12 ms late (more than a third of a frame), the cameras' arrivals misstate their
   // spacing; their `t` does not, and the server takes that when it is given.
   // (Taken at their arrivals, 53-61 of 92 frames led here; at `t`, 89-90.)
-  const auto [leading, frames] = lead_share(true, 12);
+  const auto [leading, frames, shown, failures] = lead_share(true, 12);
   EXPECT_GT(frames, 10.0) << "impostored frames rendered in 3 s";
   EXPECT_GE(leading, 0.85 * frames) << leading << " of " << frames << " frames led";
+  EXPECT_GT(shown, 0.0) << "impostors shown";
+  EXPECT_EQ(failures, 0.0);
 }
 
 // ---- separate servers for admission and access control ----

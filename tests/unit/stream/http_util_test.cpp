@@ -124,6 +124,10 @@ TEST(ServerMetrics, RenderPartsObserveOnlyWhatIsKnown) {
   timed.leading = true;
   timed.scene_quality = 0.9;
   untimed.scene_quality = 0.96;
+  timed.impostors = 40;
+  timed.pops = 2;
+  untimed.impostors = 45;
+  untimed.failures = 1;
   m.render_parts(timed);
   m.render_parts(untimed);
   m.latch_waited(0.004);
@@ -131,9 +135,10 @@ TEST(ServerMetrics, RenderPartsObserveOnlyWhatIsKnown) {
   for (const char* line :
        {"canopy_render_plan_seconds_count 2\n", "canopy_render_readback_seconds_count 2\n",
         "canopy_frames_floor_bound_total 1\n", "canopy_frames_leading_total 1\n",
-        "canopy_render_bake_seconds_count 1\n", "canopy_render_draw_seconds_count 1\n",
-        "canopy_render_draw_seconds_sum 0.03", "canopy_render_plan_seconds_sum 0.003",
-        "canopy_render_latch_wait_seconds_count 1\n",
+        "canopy_impostors_shown_total 85\n", "canopy_impostor_failures_total 1\n",
+        "canopy_impostor_pops_total 2\n", "canopy_render_bake_seconds_count 1\n",
+        "canopy_render_draw_seconds_count 1\n", "canopy_render_draw_seconds_sum 0.03",
+        "canopy_render_plan_seconds_sum 0.003", "canopy_render_latch_wait_seconds_count 1\n",
         "canopy_render_latch_wait_seconds_sum 0.004\n", "canopy_render_scene_quality_count 2\n",
         "canopy_render_scene_quality_sum 1.86\n",
         "canopy_render_scene_quality_bucket{le=\"0.9\"} 1\n",
