@@ -72,6 +72,23 @@ glm::vec3 model_to_world(glm::vec3 model_dir, float yaw_deg);
 // Angle between two unit vectors in radians, clamped (dot slightly above 1 gives 0).
 inline float angle_between(glm::vec3 a, glm::vec3 b);
 
+// GREMM.md §10's angle test, shared by Metrics (failures, pops) and the planner's failure rule
+// so the two never disagree: is the angle between unit vectors a and b at least `angle_rad`,
+// less a relative 1e-6? The dot decides unless it is within rounding of cos(angle); the acos
+// is taken only there.
+class AngleAtLeast {
+ public:
+  explicit AngleAtLeast(float angle_rad) : rad_(angle_rad * (1.0f - 1e-6f)), cos_(std::cos(rad_)) {}
+  bool operator()(glm::vec3 a, glm::vec3 b) const {
+    return glm::dot(a, b) < cos_ + 1e-5f && angle_between(a, b) >= rad_;
+  }
+  [[nodiscard]] float radians() const { return rad_; }  // the angle as compared
+
+ private:
+  float rad_;
+  float cos_;
+};
+
 // --- inline definitions: these run per object per frame in the planner's hot loop, so they are
 // defined here where every caller (planner, cache, importance) can inline them.
 

@@ -6,7 +6,7 @@
 
 namespace canopy::impostor {
 
-Metrics::Metrics(const Config& cfg) : angle_rad_(glm::radians(cfg.resolved().failure_angle_deg)) {}
+Metrics::Metrics(const Config& cfg) : at_angle_(glm::radians(cfg.resolved().failure_angle_deg)) {}
 
 void Metrics::observe(const FramePlan& plan) {
   ++r_.frames;
@@ -19,17 +19,14 @@ void Metrics::observe(const FramePlan& plan) {
     now.impostor = d.current.kind == Kind::impostor;
     now.entry = d.current.entry;
     now.vr = d.render_dir_model;
-    // Same tolerance as the angle test in quality: compare angles, acos clamped.
-    now.over = now.impostor &&
-               angle_between(d.view_dir_model, d.render_dir_model) >= angle_rad_ * (1.0f - 1e-6f);
+    now.over = now.impostor && at_angle_(d.view_dir_model, d.render_dir_model);
     if (now.impostor) ++r_.impostors_displayed;
     auto it = seen_.find(d.object);
     if (it != seen_.end()) {
       const Seen& before = it->second;
       const bool consecutive = before.frame + 1 == plan.frame && before.impostor && now.impostor;
       if (consecutive && before.over && now.over) ++r_.failures;
-      if (consecutive && before.entry != now.entry &&
-          angle_between(before.vr, now.vr) >= angle_rad_ * (1.0f - 1e-6f)) {
+      if (consecutive && before.entry != now.entry && at_angle_(before.vr, now.vr)) {
         ++r_.pops;
       }
       it->second = now;

@@ -46,7 +46,7 @@ class Metrics {
     glm::vec3 vr{0.0f};
     bool over = false;  // error >= angle in that frame
   };
-  float angle_rad_;
+  AngleAtLeast at_angle_;  // failure_angle_deg
   std::unordered_map<std::uint32_t, Seen> seen_;
   MetricsReport r_;
   double quality_sum_ = 0.0;

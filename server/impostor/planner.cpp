@@ -194,9 +194,8 @@ Planner::Planner(const Config& cfg)
 }
 
 void Planner::init_derived() {
-  // As Metrics tells a failure: an angle at least failure_angle_deg, less a relative 1e-6.
-  failure_rad_ = glm::radians(cfg_.failure_angle_deg) * (1.0f - 1e-6f);
-  cos_failure_ = std::cos(failure_rad_);
+  at_failure_angle_ = AngleAtLeast(glm::radians(cfg_.failure_angle_deg));
+  failure_rule_ = cfg_.failure_frames > 0 && cfg_.planner == PlannerKind::gremm;
   for (int lod = 0; lod < CostModel::kMaxLods; ++lod) {
     default_lod_quality_[static_cast<std::size_t>(lod)] = lod_quality(lod, cfg_.lod_quality_step);
   }
@@ -246,7 +245,7 @@ Planner::ObjState* Planner::grow_states(std::uint32_t object) {
 
 FitQuery Planner::query_of(const Work& w) const {
   FitQuery q{w.o->model, w.vo, w.d, w.c, w.ri_star};
-  if (w.guarded) q.max_angle_rad = failure_rad_;
+  if (w.guarded) q.max_angle_rad = at_failure_angle_.radians();
   return q;
 }
 
@@ -294,8 +293,8 @@ void Planner::analyse_one(const VisibleObject& o, Work& w, LookupTally& tally) c
     estimate_draw(w, st);
     return;
   }
-  w.guarded = cfg_.failure_frames > 0 && cfg_.planner == PlannerKind::gremm && st &&
-              st->last_frame + 1 == frame_ && st->over_run >= cfg_.failure_frames;
+  w.guarded =
+      failure_rule_ && st && st->last_frame + 1 == frame_ && st->over_run >= cfg_.failure_frames;
   FitQuery q = query_of(w);
   const bool shown = st && st->last_frame + 1 == frame_ && st->cur.kind == Kind::impostor;
   if (shown && g1 == 0.0f && g2 == 0.0f) {
@@ -1107,13 +1106,11 @@ void Planner::assign() {
 // flicker), 0 otherwise.
 std::uint16_t Planner::next_over_run(const Work& w, const Representation& rep, const DrawItem& d,
                                      std::uint16_t run) const {
-  if (cfg_.failure_frames <= 0 || cfg_.planner != PlannerKind::gremm) return 0;
+  if (!failure_rule_) return 0;
   if (rep.kind == Kind::impostor) {
-    // The dot decides unless it is within rounding of the angle (acos only there).
-    const float dot = glm::dot(w.vo, d.render_dir_model);
-    const bool over =
-        dot < cos_failure_ + 1e-5f && angle_between(w.vo, d.render_dir_model) >= failure_rad_;
-    return over ? static_cast<std::uint16_t>(std::min<int>(run + 1, 0xffff)) : 0;
+    return at_failure_angle_(w.vo, d.render_dir_model)
+               ? static_cast<std::uint16_t>(std::min<int>(run + 1, 0xffff))
+               : 0;
   }
   return w.guarded && !w.critical ? run : 0;
 }

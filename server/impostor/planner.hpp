@@ -261,12 +261,12 @@ class Planner {
   // dead_reckoning_k for this frame: psi of eq 5.4 from the camera's velocity between samples
   // (`sampled`: the caller gave camera_ms, finite)
   float reckoning_frames(bool sampled, double camera_ms, float budget_ms) const;
-  void init_derived();  // what the constructors take from cfg_: LOD defaults, the failure angle
+  void init_derived();  // what the constructors take from cfg_: LOD defaults, the failure rule
 
   Config cfg_;
   CostModel cost_;
-  float failure_rad_ = 0.0f;  // Config::failure_angle_deg as Metrics compares it (init_derived)
-  float cos_failure_ = 1.0f;
+  AngleAtLeast at_failure_angle_{0.0f};  // failure_angle_deg, as Metrics tests it (init_derived)
+  bool failure_rule_ = false;            // Config::failure_frames applies (GREMM, on; init_derived)
   std::unique_ptr<Cache> own_cache_;  // null when the cache is shared
   Cache& cache_;
   FramePlan plan_;

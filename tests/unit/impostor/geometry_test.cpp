@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <glm/geometric.hpp>
+#include <glm/trigonometric.hpp>
 
 namespace canopy::impostor {
 namespace {
@@ -58,6 +59,25 @@ TEST(ImpostorGeometry, FrameIsOrthonormalAndFovDerived) {
   const CameraFrame g = make_frame(c);
   EXPECT_NEAR(glm::dot(g.vf, g.vu), 0.0f, 1e-6f);
   EXPECT_NEAR(glm::length(g.vu), 1.0f, 1e-6f);
+}
+
+TEST(ImpostorGeometry, AngleAtLeastIsTheAngleTestWithItsTolerance) {
+  const AngleAtLeast at18(glm::radians(18.0f));
+  const auto yawed = [](float deg) {
+    return glm::vec3(std::sin(glm::radians(deg)), 0.0f, std::cos(glm::radians(deg)));
+  };
+  const glm::vec3 z{0.0f, 0.0f, 1.0f};
+  EXPECT_TRUE(at18(z, yawed(18.0f))) << "exactly at the angle (rounding aside)";
+  EXPECT_TRUE(at18(z, yawed(18.01f)));
+  EXPECT_TRUE(at18(z, yawed(180.0f)));
+  EXPECT_FALSE(at18(z, yawed(17.99f)));
+  EXPECT_FALSE(at18(z, z));
+  EXPECT_NEAR(at18.radians(), glm::radians(18.0f), 1e-6f);
+  // Decided by the dot far from the angle, by the acos near it: the same answer as the acos.
+  for (int i = 0; i <= 3600; ++i) {
+    const float deg = 0.05f * static_cast<float>(i);
+    ASSERT_EQ(at18(z, yawed(deg)), angle_between(z, yawed(deg)) >= at18.radians()) << deg;
+  }
 }
 
 }  // namespace
