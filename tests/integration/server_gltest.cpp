@@ -284,14 +284,14 @@ TEST_F(ServerTest, SlowClientDoesNotStallOthers) {
 // A viewer moving at 2 m/s, sampling its camera 45 times a second, on its own server at 30 FPS
 // for 3 s. Each camera is sent up to `jitter_ms` after it was sampled (seeded, uniform: what a
 // network adds), with the sample's time as `t` if `send_t`. Returns, from /metrics, frames led,
-// impostored frames rendered, impostors shown and failures among them.
+// impostored frames rendered, impostors shown and failures among them. `scene`: tiny_scene().
 struct Lead {
   double leading = 0, frames = 0, shown = 0, failures = 0;
 };
-Lead lead_share(bool send_t, int jitter_ms) {
+Lead lead_share(bool send_t, int jitter_ms, const std::string& scene = tiny_scene()) {
   itest::ServerProcess srv;
   Session s;
-  if (!srv.start({"--scene", tiny_scene(), "--target-fps", "30"}) || !s.hello(srv.port()) ||
+  if (!srv.start({"--scene", scene, "--target-fps", "30"}) || !s.hello(srv.port()) ||
       !s.any_frame()) {
     ADD_FAILURE() << "no server, session or first frame";
     return {};
@@ -331,25 +331,36 @@ TEST(ServerLead, SteadyCamerasLeadTheBakes) {
   // velocity between the cameras' samples (here their arrivals: no `t`), so the motion is
   // steady in most impostored frames; between the frames' own times it would seem to change
   // speed by half from one frame to the next, and fail the 25 % test in most of them.
-  const auto [leading, frames, shown, failures] = lead_share(false, 0);
-  EXPECT_GT(frames, 10.0) << "impostored frames rendered in 3 s";
-  EXPECT_GE(leading, 0.6 * frames) << leading << " of " << frames << " frames led";
-  // The planner never shows an impostor past the failure angle two frames running
-  // (impostors.failure_frames), so the service counts impostors and no failures. (Most of
-  // these 16 trees' frames fit true: few impostors are shown.)
-  EXPECT_GT(shown, 0.0) << "impostors shown";
-  EXPECT_EQ(failures, 0.0);
+  const auto lead = lead_share(false, 0);
+  EXPECT_GT(lead.frames, 10.0) << "impostored frames rendered in 3 s";
+  EXPECT_GE(lead.leading, 0.6 * lead.frames) << lead.leading << " of " << lead.frames << " led";
 }
 
 TEST(ServerLead, TheClientsTimeOutlastsNetworkJitter) {
   // Sent up to 12 ms late (more than a third of a frame), the cameras' arrivals misstate their
   // spacing; their `t` does not, and the server takes that when it is given.
   // (Taken at their arrivals, 53-61 of 92 frames led here; at `t`, 89-90.)
-  const auto [leading, frames, shown, failures] = lead_share(true, 12);
-  EXPECT_GT(frames, 10.0) << "impostored frames rendered in 3 s";
-  EXPECT_GE(leading, 0.85 * frames) << leading << " of " << frames << " frames led";
-  EXPECT_GT(shown, 0.0) << "impostors shown";
-  EXPECT_EQ(failures, 0.0);
+  const auto lead = lead_share(true, 12);
+  EXPECT_GT(lead.frames, 10.0) << "impostored frames rendered in 3 s";
+  EXPECT_GE(lead.leading, 0.85 * lead.frames) << lead.leading << " of " << lead.frames << " led";
+}
+
+TEST(ServerMetricsStreamed, ImpostorsShownAndNoFailures) {
+  // The tiny forest with every tree that is not critical drawn as an impostor (the whole view
+  // never drawn true because it fits, no spare time to true trees: on a fast host the 16 trees
+  // would often be drawn true, and nothing counted). /metrics counts the impostors of every
+  // impostored frame, and the planner never shows one past the failure angle two frames
+  // running (impostors.failure_frames), so there are no failures.
+  const std::string scene = write_file("tiny-impostors.json", R"({"seed": 3,
+    "terrain": {"size": [40, 40], "relief": 2, "seed": 5, "draw": true},
+    "species": [{"name": "oak", "preset": "broadleaf", "seed": 7, "count": 10, "detail": 0.3},
+                {"name": "fir", "preset": "conifer", "seed": 9, "count": 6, "detail": 0.3}],
+    "impostors": {"cache_mb": 8, "all_true_fraction": -1, "spare_true_fraction": -1},
+    "camera": {"spawn": {"pos": [0, 6, 30], "yaw": 0, "pitch": -5, "fov": 60}}})");
+  const auto m = lead_share(true, 0, scene);
+  EXPECT_GT(m.frames, 10.0) << "impostored frames rendered in 3 s";
+  EXPECT_GT(m.shown, m.frames) << "impostors shown: more than one a frame";
+  EXPECT_EQ(m.failures, 0.0);
 }
 
 // ---- separate servers for admission and access control ----
