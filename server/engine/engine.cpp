@@ -340,6 +340,8 @@ FrameStats Engine::render(View& view, const FrameRequest& req, const gl::Framebu
   FrameStats s;
   const double t0 = now_ms();
   collect_timings(view);
+  // The last frame ended in glFinish, so reading earlier bakes' shapes waits on nothing.
+  atlas_.refine();
   // Timing on a software rasteriser finishes the pipeline around every timed part, which
   // stops llvmpipe overlapping one part's vertex work with another's rasterisation (a tenth
   // of the frame): after a warm-up, only one frame in kTimedEvery is timed.

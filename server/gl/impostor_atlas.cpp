@@ -1,16 +1,18 @@
 #include "impostor_atlas.hpp"
 
-#include <glm/gtc/matrix_transform.hpp>
-#include <glm/gtc/type_ptr.hpp>
-
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <glm/gtc/matrix_transform.hpp>
+#include <glm/gtc/type_ptr.hpp>
 
 namespace canopy::gl {
 namespace {
 
 constexpr int kMaxClasses = 8;
-constexpr GLuint kQuadAttribs = 5;  // vec4s per drawn quad: centre, right, up, region, cuts
+// vec4s per drawn quad: centre, right, up, region, cuts, and the shape (two uints of the four)
+constexpr GLuint kQuadAttribs = 6;
+static_assert(kShapeRows == 4, "the quad vertex shader packs four bands into two uints");
 
 constexpr const char* kQuadVertex = R"(#version 450 core
 layout(location = 0) in vec4 i_centre_tint;
@@ -18,6 +20,7 @@ layout(location = 1) in vec4 i_right_alpha;
 layout(location = 2) in vec4 i_up_layer;
 layout(location = 3) in vec4 i_region;  // texel rectangle in the layer: u0, v0, extent, max lod
 layout(location = 4) in vec4 i_cuts;    // the octagon: see octagon_cuts()
+layout(location = 5) in uvec2 i_spans;  // the shape: see shape_spans(), two bytes a band
 out vec2 v_uv;
 flat out float v_layer;
 flat out float v_tint;
@@ -28,6 +31,7 @@ flat out float v_dither;
 uniform mat4 u_view_proj;
 uniform vec2 u_viewport;  // pixels
 uniform float u_layer_texels;
+uniform int u_shaped;  // 1: the shape, a strip of 16 vertices; 0: the octagon, 8
 vec2 to_pixels(vec4 clip) { return clip.xy / clip.w * 0.5 * u_viewport; }
 // The octagon's vertices counter-clockwise from the bottom edge (v0..v7), visited as a strip
 // 0 1 7 2 6 3 5 4; with no cuts the pairs on each corner coincide and it is the square.
@@ -42,8 +46,19 @@ vec2 octagon_vertex(int k, vec4 s) {
   return vec2(-1.0, 1.0 - s.w);
 }
 const int kStrip[8] = int[](0, 1, 7, 2, 6, 3, 5, 4);
+// Band k's four corners (bottom left, bottom right, top left, top right) are vertices 4k to
+// 4k+3 of one strip; the two triangles joining a band to the next lie on one horizontal line
+// and have no area. An empty band (l > r) collapses onto the quad's axis.
+vec2 shape_vertex(int k) {
+  int band = k >> 2, corner = k & 3;
+  uint word = band < 2 ? i_spans.x : i_spans.y;
+  uint pair = (word >> (16u * uint(band & 1))) & 0xffffu;
+  float l = float(pair & 255u) / 127.5 - 1.0, r = float(pair >> 8u) / 127.5 - 1.0;
+  float y = 0.5 * float(band + (corner >> 1)) - 1.0;
+  return l > r ? vec2(0.0, y) : vec2((corner & 1) == 0 ? l : r, y);
+}
 void main() {
-  vec2 c = octagon_vertex(kStrip[gl_VertexID], i_cuts);
+  vec2 c = u_shaped == 1 ? shape_vertex(gl_VertexID) : octagon_vertex(kStrip[gl_VertexID], i_cuts);
   vec3 p = i_centre_tint.xyz + c.x * i_right_alpha.xyz + c.y * i_up_layer.xyz;
   v_uv = i_region.xy + (c * 0.5 + 0.5) * i_region.z;
   v_layer = i_up_layer.w;
@@ -183,6 +198,57 @@ glm::vec4 octagon_cuts(std::span<const glm::vec2> points, float margin) {
   return s;
 }
 
+QuadShape shape_spans(std::span<const uint8_t> rgba, int size, int margin) {
+  QuadShape out;
+  for (int k = 0; k < kShapeRows; ++k) out[size_t(2 * k)] = 255, out[size_t(2 * k + 1)] = 0;
+  if (size < kShapeRows || rgba.size() < size_t(size) * size_t(size) * 4) return out;
+  margin = std::max(margin, 0);
+  std::vector<int> lo(size_t(size), size), hi(size_t(size), -1);  // per texel row
+  for (int y = 0; y < size; ++y) {
+    const uint8_t* row = rgba.data() + size_t(y) * size_t(size) * 4;
+    for (int x = 0; x < size; ++x) {
+      if (row[size_t(x) * 4 + 3] == 0) continue;
+      lo[size_t(y)] = std::min(lo[size_t(y)], x);
+      hi[size_t(y)] = x;
+    }
+  }
+  const int band = size / kShapeRows;
+  for (int k = 0; k < kShapeRows; ++k) {
+    int l = size, r = -1;
+    for (int y = std::max(0, k * band - margin); y < std::min(size, (k + 1) * band + margin); ++y) {
+      l = std::min(l, lo[size_t(y)]);
+      r = std::max(r, hi[size_t(y)]);
+    }
+    if (r < l) continue;
+    // Texel x spans [x, x + 1) of the square's `size`; 255 steps across it, rounded outwards.
+    const double left = double(std::max(0, l - margin)) / double(size);
+    const double right = double(std::min(size, r + 1 + margin)) / double(size);
+    out[size_t(2 * k)] = uint8_t(std::clamp(std::floor(left * 255.0), 0.0, 255.0));
+    out[size_t(2 * k + 1)] = uint8_t(std::clamp(std::ceil(right * 255.0), 0.0, 255.0));
+  }
+  return out;
+}
+
+float shape_share(const QuadShape& spans) {
+  float share = 0;
+  for (int k = 0; k < kShapeRows; ++k) {
+    const int l = spans[size_t(2 * k)], r = spans[size_t(2 * k + 1)];
+    if (l <= r) share += float(r - l) / 255.0f / float(kShapeRows);
+  }
+  return share;
+}
+
+float octagon_share(const glm::vec4& cuts) {
+  // Each cut corner is a right triangle with legs 2 - cut; neighbours sum to 2 or more, so the
+  // four never overlap.
+  float area = 4.0f;
+  for (int i = 0; i < 4; ++i) {
+    const float leg = 2.0f - std::clamp(cuts[i], 0.0f, 2.0f);
+    area -= 0.5f * leg * leg;
+  }
+  return area / 4.0f;
+}
+
 QuadDraw place_quad(const BakedQuad& q, const InstanceGPU& inst, float model_height, Slot slot) {
   QuadDraw d;
   d.slot = slot;
@@ -208,6 +274,9 @@ void ImpostorAtlas::release() {
   if (quad_buf_) glDeleteBuffers(1, &quad_buf_);
   texture_ = depth_ = fbo_ = quad_prog_ = mip_prog_ = quad_vao_ = quad_buf_ = 0;
   quad_cap_ = 0;
+  shapes_.clear();
+  pending_.clear();
+  last_shaped_ = 0;
   free_.clear();
   free_set_.clear();
   used_.clear();
@@ -279,7 +348,10 @@ bool ImpostorAtlas::init(const AtlasConfig& config, std::string& error) {
   glCreateVertexArrays(1, &quad_vao_);
   for (GLuint a = 0; a < kQuadAttribs; ++a) {
     glEnableVertexArrayAttrib(quad_vao_, a);
-    glVertexArrayAttribFormat(quad_vao_, a, 4, GL_FLOAT, GL_FALSE, a * 16);
+    if (a == 5)
+      glVertexArrayAttribIFormat(quad_vao_, a, 2, GL_UNSIGNED_INT, a * 16);
+    else
+      glVertexArrayAttribFormat(quad_vao_, a, 4, GL_FLOAT, GL_FALSE, a * 16);
     glVertexArrayAttribBinding(quad_vao_, a, 0);
   }
   glVertexArrayBindingDivisor(quad_vao_, 0, 1);
@@ -348,6 +420,11 @@ Slot ImpostorAtlas::allocate(int size_class) {
 
 void ImpostorAtlas::free(Slot slot) {
   if (!slot.valid() || slot.size_class >= class_count() || slot.layer >= layers_) return;
+  shapes_.erase(block_key(slot.size_class, slot.layer, slot.x, slot.y));
+  std::erase_if(pending_, [&](const Pending& p) {
+    return p.slot.size_class == slot.size_class && p.slot.layer == slot.layer &&
+           p.slot.x == slot.x && p.slot.y == slot.y;
+  });
   --used_[size_t(slot.size_class)];
   int k = slot.size_class, x = slot.x, y = slot.y;
   const int top = class_count() - 1;
@@ -471,6 +548,8 @@ BakedQuad ImpostorAtlas::bake(ForestRenderer& renderer, std::span<const TreeBatc
   renderer.begin_target(fbo_, size, size, view, proj, /*transparent=*/true, slot.x, slot.y);
   renderer.draw_trees(batches);
   build_mips(slot);
+  // The old shape is the old tree's; the new one is read once the bake has run (refine()).
+  shapes_.erase(block_key(slot.size_class, slot.layer, slot.x, slot.y));
 
   // Quad vectors in world space, then into the model frame (unrotate, unscale).
   const glm::vec3 cam_right = glm::normalize(glm::cross(dir, up_hint));
@@ -486,6 +565,15 @@ BakedQuad ImpostorAtlas::bake(ForestRenderer& renderer, std::span<const TreeBatc
   // points between the support directions and two texels for the mip levels' wider texels.
   for (glm::vec2& p : bake_points_) p = {(p.x - cx) / hx, (p.y - cy) / hy};
   q.cuts = octagon_cuts(bake_points_, 0.04f + 4.0f / float(size));
+  const auto same = [&](const Pending& p) {
+    return p.slot.size_class == slot.size_class && p.slot.layer == slot.layer &&
+           p.slot.x == slot.x && p.slot.y == slot.y;
+  };
+  const auto it = std::find_if(pending_.begin(), pending_.end(), same);
+  if (it != pending_.end())
+    it->octagon_share = octagon_share(q.cuts);
+  else
+    pending_.push_back({slot, octagon_share(q.cuts)});
   return q;
 }
 
@@ -517,24 +605,57 @@ void ImpostorAtlas::build_mips(Slot slot) {
 
 void ImpostorAtlas::draw(std::span<QuadDraw> quads, const glm::mat4& view_proj,
                          const glm::vec3& eye) {
+  last_shaped_ = 0;
   if (quads.empty() || !texture_) return;
-  // One array for every size: one draw, front to back so the depth test rejects hidden quads'
-  // fragments early.
+  // One array for every size, front to back so the depth test rejects hidden quads' fragments
+  // early: the shaped quads in one draw, then the octagons in another.
   std::sort(quads.begin(), quads.end(), [&](const QuadDraw& a, const QuadDraw& b) {
     const glm::vec3 da = a.centre - eye, db = b.centre - eye;
     return glm::dot(da, da) < glm::dot(db, db);
   });
+  GLint vp[4] = {0, 0, 1, 1};
+  glGetIntegerv(GL_VIEWPORT, vp);
+  const glm::vec2 half_viewport(0.5f * float(vp[2]), 0.5f * float(vp[3]));
+  // A shape where the quad is drawn kShapeMinPx tall or more at mip level 0 or 1: the vertex
+  // shader's level, from the quad's edges on screen at its centre.
+  const auto shape_for = [&](const QuadDraw& q) -> const SlotShape* {
+    if (!shapes_on_) return nullptr;
+    const auto it = shapes_.find(block_key(q.slot.size_class, q.slot.layer, q.slot.x, q.slot.y));
+    if (it == shapes_.end() || !it->second.drawn()) return nullptr;
+    const glm::vec4 m = view_proj * glm::vec4(q.centre, 1.0f);
+    const glm::vec4 rx = view_proj * glm::vec4(q.centre + q.right, 1.0f);
+    const glm::vec4 uy = view_proj * glm::vec4(q.centre + q.up, 1.0f);
+    if (!(m.w > 1e-4f && rx.w > 1e-4f && uy.w > 1e-4f)) return nullptr;
+    const glm::vec2 mp = glm::vec2(m) / m.w * half_viewport;
+    const float px = std::min(glm::length(glm::vec2(rx) / rx.w * half_viewport - mp),
+                              glm::length(glm::vec2(uy) / uy.w * half_viewport - mp));
+    if (!(2.0f * px >= kShapeMinPx)) return nullptr;
+    const float texels = 0.5f * float(size_of(q.slot.size_class));  // centre to edge
+    return std::log2(texels / px) + 0.5f < 2.0f ? &it->second : nullptr;
+  };
+  shaped_.assign(quads.size(), nullptr);
+  for (size_t i = 0; i < quads.size(); ++i) {
+    shaped_[i] = shape_for(quads[i]);
+    last_shaped_ += shaped_[i] != nullptr;
+  }
   const float inv = 1.0f / float(layer_size());
   std::vector<glm::vec4> data;
   data.reserve(quads.size() * kQuadAttribs);
-  for (const QuadDraw& q : quads) {
-    const int size = size_of(q.slot.size_class);
-    data.emplace_back(q.centre, q.tint);
-    data.emplace_back(q.right, q.alpha);
-    data.emplace_back(q.up, float(q.slot.layer));
-    data.emplace_back(float(q.slot.x) * inv, float(q.slot.y) * inv, float(size) * inv,
-                      float(mip_levels(size) - 1));
-    data.push_back(q.cuts);
+  for (const bool with_shape : {true, false}) {
+    for (size_t i = 0; i < quads.size(); ++i) {
+      if ((shaped_[i] != nullptr) != with_shape) continue;
+      const QuadDraw& q = quads[i];
+      const int size = size_of(q.slot.size_class);
+      data.emplace_back(q.centre, q.tint);
+      data.emplace_back(q.right, q.alpha);
+      data.emplace_back(q.up, float(q.slot.layer));
+      data.emplace_back(float(q.slot.x) * inv, float(q.slot.y) * inv, float(size) * inv,
+                        float(mip_levels(size) - 1));
+      data.push_back(q.cuts);
+      glm::vec4 spans(0.0f);  // the bytes of the shape, read as two uints
+      if (shaped_[i]) std::memcpy(&spans, shaped_[i]->spans.data(), sizeof(QuadShape));
+      data.push_back(spans);
+    }
   }
   const size_t bytes = data.size() * sizeof(glm::vec4);
   if (bytes > quad_cap_) {
@@ -551,8 +672,6 @@ void ImpostorAtlas::draw(std::span<QuadDraw> quads, const glm::mat4& view_proj,
                      glm::value_ptr(view_proj));
   glUniform1i(glGetUniformLocation(quad_prog_, "u_tex"), 0);
   glUniform1f(glGetUniformLocation(quad_prog_, "u_layer_texels"), float(layer_size()));
-  GLint vp[4] = {0, 0, 1, 1};
-  glGetIntegerv(GL_VIEWPORT, vp);
   glUniform2f(glGetUniformLocation(quad_prog_, "u_viewport"), float(vp[2]), float(vp[3]));
   glEnable(GL_DEPTH_TEST);
   glDepthFunc(GL_LESS);
@@ -561,8 +680,41 @@ void ImpostorAtlas::draw(std::span<QuadDraw> quads, const glm::mat4& view_proj,
   glDisable(GL_BLEND);
   glBindVertexArray(quad_vao_);
   glBindTextureUnit(0, texture_);
-  glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 8, GLsizei(quads.size()));
+  const GLint shaped_loc = glGetUniformLocation(quad_prog_, "u_shaped");
+  const GLsizei n_shaped = GLsizei(last_shaped_), n = GLsizei(quads.size());
+  if (n_shaped > 0) {
+    glUniform1i(shaped_loc, 1);
+    glDrawArraysInstancedBaseInstance(GL_TRIANGLE_STRIP, 0, 4 * kShapeRows, n_shaped, 0);
+  }
+  if (n > n_shaped) {
+    glUniform1i(shaped_loc, 0);
+    glDrawArraysInstancedBaseInstance(GL_TRIANGLE_STRIP, 0, 8, n - n_shaped, GLuint(n_shaped));
+  }
   glBindVertexArray(0);
+}
+
+int ImpostorAtlas::refine(int max_slots) {
+  int done = 0;
+  size_t i = 0;
+  for (; i < pending_.size() && done < max_slots; ++i) {
+    const Slot slot = pending_[i].slot;
+    if (!slot.valid() || slot.size_class >= class_count() || slot.layer >= layers_) continue;
+    read_slot(slot, refine_rgba_, 0);
+    SlotShape& shape = shapes_[block_key(slot.size_class, slot.layer, slot.x, slot.y)];
+    shape.spans = shape_spans(refine_rgba_, size_of(slot.size_class), kShapeMarginTexels);
+    shape.share = shape_share(shape.spans);
+    shape.octagon_share = pending_[i].octagon_share;
+    ++done;
+  }
+  pending_.erase(pending_.begin(), pending_.begin() + std::ptrdiff_t(i));
+  return done;
+}
+
+bool ImpostorAtlas::shape_of(Slot slot, SlotShape& out) const {
+  const auto it = shapes_.find(block_key(slot.size_class, slot.layer, slot.x, slot.y));
+  if (it == shapes_.end()) return false;
+  out = it->second;
+  return true;
 }
 
 void ImpostorAtlas::read_slot(Slot slot, std::vector<uint8_t>& rgba, int level) const {

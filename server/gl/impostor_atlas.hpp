@@ -10,18 +10,26 @@
 //   tightly to its projected extent (one empty texel of padding on every side), renders with the
 //   true-geometry shader into the slot's rectangle, then builds the slot's own mip chain (down to
 //   4x4) by averaging premultiplied colour (mean alpha = covered fraction, so coverage survives
-//   minification). Drawing is one instanced call, front to back, alpha-tested with screen-door
+//   minification). Drawing is instanced, front to back, alpha-tested with screen-door
 //   dither; samples are clamped inside the slot (no bleeding). Each quad is drawn as an octagon:
 //   the square less the corners that the baked tree does not reach (octagon_cuts of its projected
 //   hull points), so the rasteriser does not shade the empty corners only to discard them (fill is
-//   what impostors cost on a software rasteriser). MEMORY: bytes() is everything held (array with
-//   mips, bake depth buffer). The array grows by doubling while it fits under max_bytes and never
-//   exceeds it, or is created full at init (initial_layers = kFillCap) and never grows.
+//   what impostors cost on a software rasteriser). A quad drawn large (kShapeMinPx tall or more,
+//   at mip level 0 or 1) is drawn tighter still, once its slot has a shape: kShapeRows bands of
+//   the texture, each only as wide as the texels its tree covers there (shape_spans), which
+//   leaves out the empty sides of a crown on a bare trunk that the convex octagon keeps (where
+//   the octagon is the tighter, it is drawn). The shape is read from the baked texels by
+//   refine(), called when nothing is in flight (the frame before was finished), so no frame
+//   waits on its own bakes; until then the octagon is drawn. Shapes go in one draw, octagons
+//   in another. MEMORY: bytes() is everything held (array with mips, bake depth buffer). The
+//   array grows by doubling while it fits under max_bytes and never exceeds it, or is created
+//   full at init (initial_layers = kFillCap) and never grows.
 // USAGE
 //   ImpostorAtlas atlas; atlas.init({{32, 64, 128, 256, 512}, 0, 2048, 64 << 20}, err);
 //   if (!atlas.has_room(2)) ...                                   // allocate(2) would fail
 //   Slot s = atlas.allocate(2);                                   // invalid Slot when full
 //   BakedQuad q = atlas.bake(renderer, mesh, bake_input, s);      // q is in MODEL space
+//   atlas.refine();                       // at a frame's start: shapes of earlier bakes
 //   atlas.draw(quads, view_proj, eye);                            // after the opaque pass
 // DOES NOT
 //   Decide which slot holds what or when to re-bake (that is the impostor policy's cache and
@@ -32,11 +40,13 @@
 
 #include <epoxy/gl.h>
 
-#include <glm/glm.hpp>
+#include <array>
 #include <cstdint>
-#include <unordered_set>
+#include <glm/glm.hpp>
 #include <span>
 #include <string>
+#include <unordered_map>
+#include <unordered_set>
 #include <vector>
 
 #include "gl/mesh.hpp"
@@ -100,6 +110,35 @@ struct QuadDraw {
 // its eight vertices on the square's edges. No points (or none finite): the whole square.
 glm::vec4 octagon_cuts(std::span<const glm::vec2> points, float margin);
 
+// Quad shapes: the slot's square cut into kShapeRows bands from the bottom (texture row 0) up;
+// band k is drawn only from spans[2k] to spans[2k + 1] (0 = the square's left edge, 255 its
+// right; l > r: nothing in that band). Four bands, not more, and only on quads kShapeMinPx
+// tall or more on screen: below that (and with 8 or 16 bands) the extra, thinner triangles
+// cost llvmpipe more than the fill they save (docs/results.md, thirty-first run).
+inline constexpr int kShapeRows = 4;
+inline constexpr float kShapeMinPx = 64.0f;
+// Texels a shape keeps around every covered texel, across and along: what bilinear sampling of
+// mip level 1 can reach (a level-1 texel spans two level-0 texels, its bilinear footprint one
+// more on each side). Quads drawn at level 2 or coarser are drawn as octagons.
+inline constexpr int kShapeMarginTexels = 3;
+using QuadShape = std::array<uint8_t, 2 * kShapeRows>;
+// A slot's shape as refine() read it, and whether it is drawn: only where it covers no more
+// of the square than the octagon of the same bake (a round crown's octagon can be the tighter;
+// measured, asking for a tenth less lost most of the gain on thesis-23k-160).
+struct SlotShape {
+  QuadShape spans{};
+  float share = 1.0f;          // of the square
+  float octagon_share = 1.0f;  // of the square, the octagon of the same bake
+  bool drawn() const { return share <= octagon_share; }
+};
+// The fraction of the square that a shape and an octagon (octagon_cuts) cover.
+float shape_share(const QuadShape& spans);
+float octagon_share(const glm::vec4& cuts);
+// The shape of a size x size RGBA8 square (rows bottom first, as GL reads them back): every
+// texel with alpha > 0, widened by `margin` texels across and along, lies inside its band's
+// span (rounded outwards to the 0-255 steps). No coverage, or rgba too short: every band empty.
+QuadShape shape_spans(std::span<const uint8_t> rgba, int size, int margin);
+
 // World-space quad for an instance from a model-space BakedQuad.
 QuadDraw place_quad(const BakedQuad& q, const InstanceGPU& inst, float model_height, Slot slot);
 
@@ -138,8 +177,22 @@ class ImpostorAtlas {
   // of them all (in.instance places it), the batches are drawn as given (their own tints).
   BakedQuad bake(ForestRenderer& renderer, std::span<const TreeBatch> batches, const BakeInput& in,
                  Slot slot);
-  // Groups by class, front to back to `eye` inside a class; screen-door alpha, depth written.
+  // Front to back to `eye`; screen-door alpha, depth written. Quads with a shape that are
+  // drawn kShapeMinPx tall or more at mip level 0 or 1 go as shapes, the others as octagons.
   void draw(std::span<QuadDraw> quads, const glm::mat4& view_proj, const glm::vec3& eye);
+  // Reads the shapes of slots baked since the last call (at most `max_slots` of them, oldest
+  // first; the rest wait): call where no GL work is in flight, e.g. right after a glFinish, or
+  // the readback waits for it. Returns how many it read. About 0.06 ms a slot on llvmpipe (one
+  // level-0 readback); the default matches the planner's cap on bakes a frame, so no backlog
+  // builds up.
+  int refine(int max_slots = 64);
+  // The slot's shape, once refine() has read it since its last bake.
+  bool shape_of(Slot slot, SlotShape& out) const;
+  size_t pending_shapes() const { return pending_.size(); }
+  // Quads the last draw() drew as shapes (the rest as octagons).
+  size_t last_shaped() const { return last_shaped_; }
+  // Off: every quad is drawn as its octagon (for comparisons; shapes are still read).
+  void enable_shapes(bool on) { shapes_on_ = on; }
   // Copies one mip level of a slot out, (size >> level)^2 RGBA texels (tests, debugging).
   void read_slot(Slot slot, std::vector<uint8_t>& rgba, int level = 0) const;
   // Mip levels of a size class's slots (down to 4x4).
@@ -171,6 +224,16 @@ class ImpostorAtlas {
   GLuint quad_vao_ = 0, quad_buf_ = 0;
   size_t quad_cap_ = 0;
   std::vector<glm::vec2> bake_points_;  // bake(): the hull's projections (kept: no allocation)
+  std::unordered_map<uint64_t, SlotShape> shapes_;  // by slot: read since the last bake
+  struct Pending {
+    Slot slot;
+    float octagon_share = 1.0f;
+  };
+  std::vector<Pending> pending_;          // baked, shape not read yet (oldest first)
+  std::vector<uint8_t> refine_rgba_;      // refine(): one slot's texels
+  std::vector<const SlotShape*> shaped_;  // draw(): each quad's shape, or none
+  size_t last_shaped_ = 0;
+  bool shapes_on_ = true;
   size_t peak_bytes_ = 0;
   uint64_t grows_ = 0;
 };

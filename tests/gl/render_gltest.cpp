@@ -199,12 +199,57 @@ struct BakeRig {
     cam.fov = 50;
     return cam;
   }
+  // Instance 1 baked from `offset` (the cut tests: beside it, above and below its crown).
+  struct Baked {
+    gl::InstanceGPU inst;
+    scene::Camera cam;
+    gl::Slot slot;
+    gl::BakedQuad q;
+  };
+  Baked bake_beside(const glm::vec3& offset) {
+    Baked k{gpu.instance(1), {}, atlas.allocate(1), {}};
+    k.cam = camera_on(k.inst, offset);
+    if (k.slot.valid())
+      k.q = atlas.bake(renderer, gpu.mesh(0, 0), {k.cam.pos, k.inst, b.radius, b.height, hull},
+                       k.slot);
+    return k;
+  }
+  // The quad `d` drawn alone from the baking viewpoint, 200x200.
+  image::Image draw_from_bake(const Baked& k, gl::QuadDraw d) {
+    gl::Framebuffer fb(200, 200);
+    const glm::mat4 view = k.cam.view(), proj = k.cam.projection(1.0f, 0.1f, 500.0f);
+    renderer.begin(fb, view, proj);
+    atlas.draw(std::span<gl::QuadDraw>(&d, 1), proj * view, k.cam.pos);
+    image::Image out;
+    gl::Readback::read_now(fb, out);
+    return out;
+  }
   engine::GpuForest gpu;
   gl::ForestRenderer renderer;
   gl::ImpostorAtlas atlas;
   treegen::Bounds b;
   const std::vector<glm::vec3>& hull;
 };
+
+const std::array<glm::vec3, 3> kBesideViews{glm::vec3(14, 3, 18), glm::vec3(-6, 16, 5),
+                                            glm::vec3(9, -1, -7)};
+
+// Two drawings of one quad that should give the same frame: other triangles interpolate the
+// texture coordinates with other rounding, which moves a handful of samples across a texel
+// edge (measured: 8-14 of 160,000 bytes); anything lost to a cut would be whole leaves' worth.
+struct FrameDiff {
+  size_t bytes = 0;
+  double psnr = 0;
+};
+FrameDiff expect_same_frame(const image::Image& a, const image::Image& b, const char* what) {
+  FrameDiff f;
+  for (size_t i = 0; i < a.pixels.size() && i < b.pixels.size(); ++i)
+    f.bytes += a.pixels[i] != b.pixels[i];
+  EXPECT_LT(f.bytes, a.pixels.size() / 2000) << what << " changed the frame";
+  f.psnr = image::compare(a, b).psnr_db;
+  EXPECT_GT(f.psnr, 45.0) << what;
+  return f;
+}
 
 TEST_F(RenderGL, BakedImpostorMatchesTrueGeometryFromTheBakingViewpoint) {
   BakeRig rig(*forest_);
@@ -317,16 +362,12 @@ TEST_F(RenderGL, ImpostorOctagonHoldsEveryCoveredTexel) {
   BakeRig rig(*forest_);
   std::string err;
   ASSERT_TRUE(rig.init(err)) << err;
-  auto& [gpu, renderer, atlas, b, hull] = rig;
-  for (const glm::vec3 offset :
-       {glm::vec3(14, 3, 18), glm::vec3(-6, 16, 5), glm::vec3(9, -1, -7)}) {
-    const gl::InstanceGPU inst = gpu.instance(1);
-    const scene::Camera cam = rig.camera_on(inst, offset);
-    const gl::Slot slot = atlas.allocate(1);
-    ASSERT_TRUE(slot.valid());
-    const gl::BakedQuad q =
-        atlas.bake(renderer, gpu.mesh(0, 0), {cam.pos, inst, b.radius, b.height, hull}, slot);
-    const glm::vec4 s = q.cuts;
+  auto& atlas = rig.atlas;
+  for (const glm::vec3& offset : kBesideViews) {
+    const BakeRig::Baked baked = rig.bake_beside(offset);
+    ASSERT_TRUE(baked.slot.valid());
+    const gl::Slot slot = baked.slot;
+    const glm::vec4 s = baked.q.cuts;
     for (int i = 0; i < 4; ++i) {
       EXPECT_GE(s[i], 0.0f);
       EXPECT_LE(s[i], 2.0f);
@@ -351,31 +392,164 @@ TEST_F(RenderGL, ImpostorOctagonHoldsEveryCoveredTexel) {
     const double share = double(in_octagon) / double(n * n);
     EXPECT_LT(share, 0.9) << "the octagon should leave the empty corners out";
 
-    const int W = 200, H = 200;
-    gl::Framebuffer fb(W, H);
-    const glm::mat4 view = cam.view(), proj = cam.projection(1.0f, 0.1f, 500.0f);
-    image::Image cut, whole;
-    for (bool octagon : {true, false}) {
-      gl::QuadDraw d = gl::place_quad(q, inst, b.height, slot);
-      if (!octagon) d.cuts = glm::vec4(2.0f);
-      renderer.begin(fb, view, proj);
-      atlas.draw(std::span<gl::QuadDraw>(&d, 1), proj * view, cam.pos);
-      gl::Readback::read_now(fb, octagon ? cut : whole);
-    }
-    // Other triangles interpolate the texture coordinates with other rounding, which moves a
-    // handful of samples across a texel edge (measured: 8-14 of 160,000 bytes); anything lost
-    // to the cut would be whole leaves' worth of pixels.
-    size_t differ = 0;
-    for (size_t i = 0; i < cut.pixels.size(); ++i) differ += cut.pixels[i] != whole.pixels[i];
-    EXPECT_LT(differ, cut.pixels.size() / 2000) << "the octagon changed the frame";
-    const double psnr = image::compare(cut, whole).psnr_db;
-    EXPECT_GT(psnr, 45.0);
+    gl::QuadDraw d = gl::place_quad(baked.q, baked.inst, rig.b.height, slot);
+    const image::Image cut = rig.draw_from_bake(baked, d);
+    d.cuts = glm::vec4(2.0f);
+    const image::Image whole = rig.draw_from_bake(baked, d);
+    const FrameDiff f = expect_same_frame(cut, whole, "the octagon");
     std::printf(
         "octagon %.0f %% of the square (cuts %.2f %.2f %.2f %.2f), %zu texels covered; "
         "frame against the whole square: %zu bytes differ, %.1f dB\n",
-        100.0 * share, double(s.x), double(s.y), double(s.z), double(s.w), covered, differ, psnr);
+        100.0 * share, double(s.x), double(s.y), double(s.z), double(s.w), covered, f.bytes,
+        f.psnr);
     atlas.free(slot);
   }
+}
+
+// A shape's bands (pure CPU): every texel with alpha, widened by the margin across and along,
+// lies inside its band's span; bands with nothing near them are empty; bytes round outwards.
+TEST(ImpostorShape, SpansHoldEveryCoveredTexelWidened) {
+  const auto covered_inside = [](const std::vector<uint8_t>& rgba, int n, int margin,
+                                 const gl::QuadShape& s) {
+    size_t bad = 0;
+    const int band = n / gl::kShapeRows;
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x) {
+        if (rgba[(size_t(y) * size_t(n) + size_t(x)) * 4 + 3] == 0) continue;
+        for (int yy = std::max(0, y - margin); yy < std::min(n, y + margin + 1); ++yy) {
+          const int k = yy / band;
+          const double l = double(s[size_t(2 * k)]) / 255.0 * n;
+          const double r = double(s[size_t(2 * k + 1)]) / 255.0 * n;
+          bad += !(l <= double(std::max(0, x - margin)) + 1e-9 &&
+                   r >= double(std::min(n, x + 1 + margin)) - 1e-9);
+        }
+      }
+    return bad;
+  };
+  const auto empty = [](const gl::QuadShape& s, int k) {
+    return s[size_t(2 * k)] > s[size_t(2 * k + 1)];
+  };
+  {  // nothing covered, or too few bytes: every band empty
+    const std::vector<uint8_t> none(64 * 64 * 4, 0);
+    const gl::QuadShape s = gl::shape_spans(none, 64, 3);
+    for (int k = 0; k < gl::kShapeRows; ++k) EXPECT_TRUE(empty(s, k));
+    const gl::QuadShape t = gl::shape_spans(std::span<const uint8_t>(none.data(), 100), 64, 3);
+    for (int k = 0; k < gl::kShapeRows; ++k) EXPECT_TRUE(empty(t, k));
+  }
+  {  // a lollipop: a wide crown over a two-texel trunk; the trunk's bands stay narrow
+    const int n = 64;
+    std::vector<uint8_t> rgba(size_t(n * n) * 4, 0);
+    const auto set = [&](int x, int y) { rgba[(size_t(y) * n + size_t(x)) * 4 + 3] = 200; };
+    for (int y = 2; y < 30; ++y) set(31, y), set(32, y);  // trunk, bands 0-1
+    for (int y = 30; y < 62; ++y)
+      for (int x = 4; x < 60; ++x) set(x, y);  // crown, bands 1-3
+    const gl::QuadShape s = gl::shape_spans(rgba, n, 3);
+    EXPECT_EQ(covered_inside(rgba, n, 3, s), 0u);
+    // Band 0 (rows 0-15): the trunk, columns 31-32, widened by 3: [28, 36) of 64, in steps.
+    EXPECT_EQ(int(s[0]), int(std::floor(28.0 / 64.0 * 255.0)));
+    EXPECT_EQ(int(s[1]), int(std::ceil(36.0 / 64.0 * 255.0)));
+    EXPECT_LT(int(s[1]) - int(s[0]), 40) << "a narrow band where only the trunk is";
+    // Band 1 (rows 16-31) reaches the crown's first rows: as wide as the crown, widened.
+    EXPECT_EQ(int(s[2]), int(std::floor(1.0 / 64.0 * 255.0)));
+  }
+  {  // one covered texel near a band's edge reaches into the next band by the margin
+    const int n = 32;
+    std::vector<uint8_t> rgba(size_t(n * n) * 4, 0);
+    rgba[(size_t(7) * n + 20) * 4 + 3] = 1;  // row 7: band 0 ends at row 8
+    const gl::QuadShape s = gl::shape_spans(rgba, n, 2);
+    EXPECT_FALSE(empty(s, 0));
+    EXPECT_FALSE(empty(s, 1));
+    EXPECT_TRUE(empty(s, 2));
+    EXPECT_TRUE(empty(s, 3));
+    EXPECT_EQ(covered_inside(rgba, n, 2, s), 0u);
+  }
+  std::uint32_t state = 777;
+  const auto next = [&] {
+    state = state * 1664525u + 1013904223u;
+    return state >> 8;
+  };
+  for (int round = 0; round < 40; ++round) {  // random blobs and specks, several sizes
+    const int n = 8 << (round % 5);
+    std::vector<uint8_t> rgba(size_t(n * n) * 4, 0);
+    const int specks = 1 + int(next() % 40);
+    for (int i = 0; i < specks; ++i)
+      rgba[(size_t(next() % uint32_t(n)) * n + next() % uint32_t(n)) * 4 + 3] =
+          uint8_t(1 + next() % 255);
+    const int margin = int(next() % 5);
+    EXPECT_EQ(covered_inside(rgba, n, margin, gl::shape_spans(rgba, n, margin)), 0u)
+        << "size " << n << " margin " << margin;
+  }
+}
+
+// Impostors drawn large are drawn as their shapes once refine() has read them (where a shape is
+// no larger than the octagon): every texel the bake covered lies inside (nothing is lost), and
+// the frame is the one the octagon gives.
+TEST_F(RenderGL, ImpostorShapeHoldsEveryCoveredTexel) {
+  BakeRig rig(*forest_);
+  std::string err;
+  ASSERT_TRUE(rig.init(err)) << err;
+  auto& atlas = rig.atlas;
+  int drawn = 0;
+  for (const glm::vec3& offset : kBesideViews) {
+    const BakeRig::Baked baked = rig.bake_beside(offset);
+    ASSERT_TRUE(baked.slot.valid());
+    const gl::Slot slot = baked.slot;
+    const gl::BakedQuad& q = baked.q;
+    gl::SlotShape shape;
+    EXPECT_FALSE(atlas.shape_of(slot, shape)) << "not read until refine()";
+    EXPECT_EQ(atlas.pending_shapes(), 1u);
+    EXPECT_EQ(atlas.refine(), 1);
+    EXPECT_EQ(atlas.pending_shapes(), 0u);
+    ASSERT_TRUE(atlas.shape_of(slot, shape));
+    const gl::QuadShape& s = shape.spans;
+
+    std::vector<uint8_t> rgba;
+    atlas.read_slot(slot, rgba);
+    const int n = atlas.size_of(slot.size_class), band = n / gl::kShapeRows;
+    size_t covered = 0, outside = 0, in_octagon = 0;
+    double in_shape = 0;
+    const glm::vec4 c4 = q.cuts;
+    for (int k = 0; k < gl::kShapeRows; ++k)
+      if (s[size_t(2 * k)] <= s[size_t(2 * k + 1)])
+        in_shape += double(s[size_t(2 * k + 1)] - s[size_t(2 * k)]) / 255.0 / gl::kShapeRows;
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x) {
+        const float a = 2.0f * (float(x) + 0.5f) / float(n) - 1.0f;
+        const float c = 2.0f * (float(y) + 0.5f) / float(n) - 1.0f;
+        in_octagon += a + c <= c4.x && a - c <= c4.y && -a + c <= c4.z && -a - c <= c4.w;
+        if (rgba[(size_t(y) * size_t(n) + size_t(x)) * 4 + 3] == 0) continue;
+        ++covered;
+        const int k = y / band;
+        const double l = double(s[size_t(2 * k)]) / 255.0 * n,
+                     r = double(s[size_t(2 * k + 1)]) / 255.0 * n;
+        outside += !(l <= double(x) && r >= double(x + 1));
+      }
+    EXPECT_GT(covered, size_t(n * n) / 10);
+    EXPECT_EQ(outside, 0u) << "covered texels outside the shape";
+    // The shares by formula agree with the texels counted (within the texel grid's rounding).
+    const double octagon_counted = double(in_octagon) / double(n * n);
+    EXPECT_NEAR(double(shape.share), in_shape, 1e-6);
+    EXPECT_NEAR(double(shape.octagon_share), octagon_counted, 0.02);
+    EXPECT_NEAR(gl::octagon_share(q.cuts), shape.octagon_share, 1e-6);
+
+    drawn += shape.drawn();
+    const gl::QuadDraw d = gl::place_quad(q, baked.inst, rig.b.height, slot);
+    const image::Image shaped = rig.draw_from_bake(baked, d);
+    EXPECT_EQ(atlas.last_shaped(), shape.drawn() ? 1u : 0u);
+    atlas.enable_shapes(false);
+    const image::Image octagon = rig.draw_from_bake(baked, d);
+    EXPECT_EQ(atlas.last_shaped(), 0u);
+    atlas.enable_shapes(true);
+    const FrameDiff f = expect_same_frame(shaped, octagon, "the shape");
+    std::printf(
+        "shape %.0f %% of the square against the octagon's %.0f %% (%s), %zu texels "
+        "covered; frame against the octagon's: %zu bytes differ, %.1f dB\n",
+        100.0 * in_shape, 100.0 * double(shape.octagon_share),
+        shape.drawn() ? "drawn" : "octagon drawn", covered, f.bytes, f.psnr);
+    atlas.free(slot);
+    EXPECT_FALSE(atlas.shape_of(slot, shape)) << "a freed slot keeps no shape";
+  }
+  EXPECT_GE(drawn, 1) << "the views from beside the tree leave its trunk's sides out";
 }
 
 // Every mip level of a baked slot keeps the tree's coverage: the box filter of premultiplied
