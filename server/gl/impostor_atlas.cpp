@@ -421,10 +421,7 @@ Slot ImpostorAtlas::allocate(int size_class) {
 void ImpostorAtlas::free(Slot slot) {
   if (!slot.valid() || slot.size_class >= class_count() || slot.layer >= layers_) return;
   shapes_.erase(block_key(slot.size_class, slot.layer, slot.x, slot.y));
-  std::erase_if(pending_, [&](const Pending& p) {
-    return p.slot.size_class == slot.size_class && p.slot.layer == slot.layer &&
-           p.slot.x == slot.x && p.slot.y == slot.y;
-  });
+  std::erase_if(pending_, [&](const Pending& p) { return p.slot == slot; });
   --used_[size_t(slot.size_class)];
   int k = slot.size_class, x = slot.x, y = slot.y;
   const int top = class_count() - 1;
@@ -565,11 +562,8 @@ BakedQuad ImpostorAtlas::bake(ForestRenderer& renderer, std::span<const TreeBatc
   // points between the support directions and two texels for the mip levels' wider texels.
   for (glm::vec2& p : bake_points_) p = {(p.x - cx) / hx, (p.y - cy) / hy};
   q.cuts = octagon_cuts(bake_points_, 0.04f + 4.0f / float(size));
-  const auto same = [&](const Pending& p) {
-    return p.slot.size_class == slot.size_class && p.slot.layer == slot.layer &&
-           p.slot.x == slot.x && p.slot.y == slot.y;
-  };
-  const auto it = std::find_if(pending_.begin(), pending_.end(), same);
+  const auto it = std::find_if(pending_.begin(), pending_.end(),
+                               [&](const Pending& p) { return p.slot == slot; });
   if (it != pending_.end())
     it->octagon_share = octagon_share(q.cuts);
   else

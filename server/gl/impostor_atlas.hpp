@@ -69,6 +69,7 @@ struct Slot {
   int layer = -1;
   int x = 0, y = 0;  // texel offset of the slot's square in its layer
   bool valid() const { return size_class >= 0 && layer >= 0; }
+  bool operator==(const Slot&) const = default;
 };
 
 // What to bake: one instance seen from `eye`.
