@@ -372,11 +372,9 @@ FrameStats Engine::render(View& view, const FrameRequest& req, const gl::Framebu
     const impostor::FramePlan& plan = view.planner_->plan(in, *device_);
     const double plan_total = now_ms() - tp;
     view.has_plan_ = true;
-    const impostor::MetricsReport before = view.metrics_->report();
-    view.metrics_->observe(plan);
-    const impostor::MetricsReport after = view.metrics_->report();
-    s.failures = uint32_t(after.failures - before.failures);
-    s.pops = uint32_t(after.pops - before.pops);
+    const impostor::FrameMetrics counted = view.metrics_->observe(plan);
+    s.failures = counted.failures;
+    s.pops = counted.pops;
     s.bake_ms = device_->bake_cpu_ms;
     s.plan_ms = std::max(0.0, plan_total - s.bake_ms);
     s.bakes = uint32_t(plan.bakes.size());

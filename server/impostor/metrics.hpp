@@ -32,10 +32,16 @@ struct MetricsReport {
   std::uint64_t leading_frames = 0;  // frames whose bakes lead the camera (FramePlan::leading)
 };
 
+// What one observed frame added to the report's failures and pops.
+struct FrameMetrics {
+  std::uint32_t failures = 0;
+  std::uint32_t pops = 0;
+};
+
 class Metrics {
  public:
   explicit Metrics(const Config& cfg = {});
-  void observe(const FramePlan& plan);
+  FrameMetrics observe(const FramePlan& plan);
   [[nodiscard]] MetricsReport report() const;
 
  private:

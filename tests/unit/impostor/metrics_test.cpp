@@ -3,7 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <glm/trigonometric.hpp>
+#include <utility>
 
 namespace canopy::impostor {
 namespace {
@@ -46,13 +48,18 @@ TEST(ImpostorMetrics, HandMadeSequence) {
   // gap (frame 6 missing), then errors 25 and 25 in frames 7 and 8 (failure).
   // object 9: true, then errors 30 and 30 as an impostor (failure in frame 3 only).
   // Frames 1 and 4 bake, frame 4 ahead of the camera.
-  m.observe(frame(1, 1.0f, {impostor(7, 1, 0, 0), true_draw(9)}, 2));
-  m.observe(frame(2, 0.8f, {impostor(7, 1, 20, 0), impostor(9, 5, 30, 0)}));
-  m.observe(frame(3, 0.6f, {impostor(7, 1, 25, 0), impostor(9, 5, 30, 0)}));
-  m.observe(frame(4, 0.9f, {impostor(7, 2, 25, 25)}, 1, true));
-  m.observe(frame(5, 0.7f, {impostor(7, 3, 30, 35)}));
-  m.observe(frame(7, 0.5f, {impostor(7, 3, 60, 35)}));
-  m.observe(frame(8, 0.5f, {impostor(7, 3, 60, 35)}));
+  // Each frame's own failures and pops, as observe() returns them.
+  const auto counts = [](FrameMetrics f) { return std::pair(f.failures, f.pops); };
+  using P = std::pair<std::uint32_t, std::uint32_t>;
+  EXPECT_EQ(counts(m.observe(frame(1, 1.0f, {impostor(7, 1, 0, 0), true_draw(9)}, 2))), P(0, 0));
+  EXPECT_EQ(counts(m.observe(frame(2, 0.8f, {impostor(7, 1, 20, 0), impostor(9, 5, 30, 0)}))),
+            P(0, 0));
+  EXPECT_EQ(counts(m.observe(frame(3, 0.6f, {impostor(7, 1, 25, 0), impostor(9, 5, 30, 0)}))),
+            P(2, 0));
+  EXPECT_EQ(counts(m.observe(frame(4, 0.9f, {impostor(7, 2, 25, 25)}, 1, true))), P(0, 1));
+  EXPECT_EQ(counts(m.observe(frame(5, 0.7f, {impostor(7, 3, 30, 35)}))), P(0, 0));
+  EXPECT_EQ(counts(m.observe(frame(7, 0.5f, {impostor(7, 3, 60, 35)}))), P(0, 0));
+  EXPECT_EQ(counts(m.observe(frame(8, 0.5f, {impostor(7, 3, 60, 35)}))), P(1, 0));
   const MetricsReport r = m.report();
   EXPECT_EQ(r.frames, 7u);
   EXPECT_EQ(r.impostors_displayed, 9u);  // object 7: 7 frames, object 9: 2
