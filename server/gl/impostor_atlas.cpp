@@ -10,17 +10,20 @@ namespace canopy::gl {
 namespace {
 
 constexpr int kMaxClasses = 8;
-// vec4s per drawn quad: centre, right, up, region, cuts, and the shape (two uints of the four)
-constexpr GLuint kQuadAttribs = 6;
+// vec4s per drawn quad: centre, right, up, region, cuts, and the shape (two uints) with the
+// dither (a float); attributes 0-6.
+constexpr GLuint kQuadVec4s = 6;
+constexpr GLuint kQuadAttribs = 7;
 static_assert(kShapeRows == 4, "the quad vertex shader packs four bands into two uints");
 
 constexpr const char* kQuadVertex = R"(#version 450 core
 layout(location = 0) in vec4 i_centre_tint;
 layout(location = 1) in vec4 i_right_alpha;
 layout(location = 2) in vec4 i_up_layer;
-layout(location = 3) in vec4 i_region;  // texel rectangle in the layer: u0, v0, extent, max lod
+layout(location = 3) in vec4 i_region;  // texel rectangle in the layer: u0, v0, extent; level
 layout(location = 4) in vec4 i_cuts;    // the octagon: see octagon_cuts()
 layout(location = 5) in uvec2 i_spans;  // the shape: see shape_spans(), two bytes a band
+layout(location = 6) in float i_dither; // QuadSampling::dither
 out vec2 v_uv;
 flat out float v_layer;
 flat out float v_tint;
@@ -29,10 +32,8 @@ flat out float v_level;
 flat out vec4 v_uv_bounds;
 flat out float v_dither;
 uniform mat4 u_view_proj;
-uniform vec2 u_viewport;  // pixels
 uniform float u_layer_texels;
 uniform int u_shaped;  // 1: the shape, a strip of 16 vertices; 0: the octagon, 8
-vec2 to_pixels(vec4 clip) { return clip.xy / clip.w * 0.5 * u_viewport; }
 // The octagon's vertices counter-clockwise from the bottom edge (v0..v7), visited as a strip
 // 0 1 7 2 6 3 5 4; with no cuts the pairs on each corner coincide and it is the square.
 vec2 octagon_vertex(int k, vec4 s) {
@@ -65,31 +66,13 @@ void main() {
   v_tint = i_centre_tint.w;
   v_alpha = i_right_alpha.w;
   gl_Position = u_view_proj * vec4(p, 1.0);
-  // One mip level per quad, from its edges' lengths on screen at its centre: what
-  // textureQueryLod gives at the centre (the larger axis), without per-fragment derivatives,
-  // which cost llvmpipe about a tenth of the quads' time. Quads face the viewer and stay beyond
-  // the critical distance, so the level hardly varies across one.
-  vec4 mid = u_view_proj * vec4(i_centre_tint.xyz, 1.0);
-  vec4 rx = u_view_proj * vec4(i_centre_tint.xyz + i_right_alpha.xyz, 1.0);
-  vec4 uy = u_view_proj * vec4(i_centre_tint.xyz + i_up_layer.xyz, 1.0);
-  float texels = 0.5 * i_region.z * u_layer_texels;  // centre to edge
-  float px = 0.0;
-  if (mid.w > 1e-4 && rx.w > 1e-4 && uy.w > 1e-4) {
-    vec2 m = to_pixels(mid);
-    px = min(length(to_pixels(rx) - m), length(to_pixels(uy) - m));
-  }
-  float lod = px > 0.0 ? log2(max(texels / px, 1e-6)) : 0.0;
-  // What the fragment shader needs of the level, worked out once per quad: llvmpipe runs the
-  // fragment shader on every pixel and would redo these for each. The slot's own mip chain
-  // ends at 4x4 (max lod); samples stay half a texel inside its rectangle at the level read,
-  // so neighbours in the atlas never bleed in.
-  v_level = max(min(floor(lod + 0.5), i_region.w), 0.0);
+  // The level, the clamp and the dither: quad_sampling(), on the CPU. Samples stay half a texel
+  // inside the slot's rectangle at the level read (its own mip chain ends at 4x4), so
+  // neighbours in the atlas never bleed in.
+  v_level = i_region.w;
   float half_texel = 0.5 * exp2(v_level) / u_layer_texels;
   v_uv_bounds = vec4(i_region.xy + half_texel, i_region.xy + i_region.z - half_texel);
-  // Magnified or 1:1 (level 0), texels are covered or not and bilinear edges are best cut at
-  // one half, like the rasterised geometry they replace; minified texels average partial
-  // coverage, which the dither reproduces on average. Cross-fades are dithered throughout.
-  v_dither = abs(i_right_alpha.w) < 0.999 ? 1.0 : clamp(lod, 0.0, 1.0);
+  v_dither = i_dither;
 })";
 
 constexpr const char* kQuadFragment = R"(#version 450 core
@@ -111,7 +94,7 @@ void main() {
   // Screen-door transparency: keep the fragment with probability alpha (texel coverage times
   // the cross-fade weight). Averaged over pixels this preserves coverage like blending does,
   // but needs no sorting and writes depth. The cut is at one half where v_dither is 0 (see
-  // the vertex shader). A negative alpha is the outgoing side of a cross-fade (fade_noise).
+  // quad_sampling). A negative alpha is the outgoing side of a cross-fade (fade_noise).
   float threshold = mix(0.5, fade_noise(v_alpha), v_dither);
   if (c.a * abs(v_alpha) <= threshold) discard;
   o_colour = vec4(c.rgb / max(c.a, 1e-4) * v_tint, 1.0);
@@ -249,6 +232,29 @@ float octagon_share(const glm::vec4& cuts) {
   return area / 4.0f;
 }
 
+QuadSampling quad_sampling(const QuadDraw& q, int slot_size, int max_level,
+                           const glm::mat4& view_proj, glm::vec2 viewport_px) {
+  QuadSampling out;
+  const glm::vec4 m = view_proj * glm::vec4(q.centre, 1.0f);
+  const glm::vec4 rx = view_proj * glm::vec4(q.centre + q.right, 1.0f);
+  const glm::vec4 uy = view_proj * glm::vec4(q.centre + q.up, 1.0f);
+  if (m.w > 1e-4f && rx.w > 1e-4f && uy.w > 1e-4f) {
+    const glm::vec2 half = 0.5f * viewport_px;
+    const glm::vec2 mp = glm::vec2(m) / m.w * half;
+    const float px = std::min(glm::length(glm::vec2(rx) / rx.w * half - mp),
+                              glm::length(glm::vec2(uy) / uy.w * half - mp));
+    if (px > 0.0f && std::isfinite(px)) out.px = px;
+  }
+  const float texels = 0.5f * float(slot_size);  // centre to edge
+  if (out.px > 0.0f) out.lod = std::clamp(std::log2(texels / out.px), -64.0f, 64.0f);
+  out.level = int(std::floor(std::clamp(out.lod + 0.5f, 0.0f, float(std::max(0, max_level)))));
+  // Magnified or 1:1 (level 0), texels are covered or not and bilinear edges are best cut at
+  // one half, like the rasterised geometry they replace; minified texels average partial
+  // coverage, which the dither reproduces on average. Cross-fades are dithered throughout.
+  out.dither = std::abs(q.alpha) < 0.999f ? 1.0f : std::clamp(out.lod, 0.0f, 1.0f);
+  return out;
+}
+
 QuadDraw place_quad(const BakedQuad& q, const InstanceGPU& inst, float model_height, Slot slot) {
   QuadDraw d;
   d.slot = slot;
@@ -350,6 +356,8 @@ bool ImpostorAtlas::init(const AtlasConfig& config, std::string& error) {
     glEnableVertexArrayAttrib(quad_vao_, a);
     if (a == 5)
       glVertexArrayAttribIFormat(quad_vao_, a, 2, GL_UNSIGNED_INT, a * 16);
+    else if (a == 6)
+      glVertexArrayAttribFormat(quad_vao_, a, 1, GL_FLOAT, GL_FALSE, 5 * 16 + 8);
     else
       glVertexArrayAttribFormat(quad_vao_, a, 4, GL_FLOAT, GL_FALSE, a * 16);
     glVertexArrayAttribBinding(quad_vao_, a, 0);
@@ -609,32 +617,22 @@ void ImpostorAtlas::draw(std::span<QuadDraw> quads, const glm::mat4& view_proj,
   });
   GLint vp[4] = {0, 0, 1, 1};
   glGetIntegerv(GL_VIEWPORT, vp);
-  const glm::vec2 half_viewport(0.5f * float(vp[2]), 0.5f * float(vp[3]));
-  // A shape where the quad is drawn kShapeMinPx tall or more at mip level 0 or 1: the vertex
-  // shader's level, from the quad's edges on screen at its centre.
-  const auto shape_for = [&](const QuadDraw& q) -> const SlotShape* {
-    if (!shapes_on_) return nullptr;
-    const auto it = shapes_.find(block_key(q.slot.size_class, q.slot.layer, q.slot.x, q.slot.y));
-    if (it == shapes_.end() || !it->second.drawn()) return nullptr;
-    const glm::vec4 m = view_proj * glm::vec4(q.centre, 1.0f);
-    const glm::vec4 rx = view_proj * glm::vec4(q.centre + q.right, 1.0f);
-    const glm::vec4 uy = view_proj * glm::vec4(q.centre + q.up, 1.0f);
-    if (!(m.w > 1e-4f && rx.w > 1e-4f && uy.w > 1e-4f)) return nullptr;
-    const glm::vec2 mp = glm::vec2(m) / m.w * half_viewport;
-    const float px = std::min(glm::length(glm::vec2(rx) / rx.w * half_viewport - mp),
-                              glm::length(glm::vec2(uy) / uy.w * half_viewport - mp));
-    if (!(2.0f * px >= kShapeMinPx)) return nullptr;
-    const float texels = 0.5f * float(size_of(q.slot.size_class));  // centre to edge
-    return std::log2(texels / px) + 0.5f < 2.0f ? &it->second : nullptr;
-  };
+  const glm::vec2 viewport{float(vp[2]), float(vp[3])};
+  sampling_.resize(quads.size());
   shaped_.assign(quads.size(), nullptr);
   for (size_t i = 0; i < quads.size(); ++i) {
-    shaped_[i] = shape_for(quads[i]);
+    const QuadDraw& q = quads[i];
+    const int size = size_of(q.slot.size_class);
+    sampling_[i] = quad_sampling(q, size, mip_levels(size) - 1, view_proj, viewport);
+    // A shape where the quad is drawn kShapeMinPx tall or more at mip level 0 or 1.
+    if (!shapes_on_ || !(2.0f * sampling_[i].px >= kShapeMinPx) || sampling_[i].level > 1) continue;
+    const auto it = shapes_.find(block_key(q.slot.size_class, q.slot.layer, q.slot.x, q.slot.y));
+    if (it != shapes_.end() && it->second.drawn()) shaped_[i] = &it->second;
     last_shaped_ += shaped_[i] != nullptr;
   }
   const float inv = 1.0f / float(layer_size());
   std::vector<glm::vec4> data;
-  data.reserve(quads.size() * kQuadAttribs);
+  data.reserve(quads.size() * kQuadVec4s);
   for (const bool with_shape : {true, false}) {
     for (size_t i = 0; i < quads.size(); ++i) {
       if ((shaped_[i] != nullptr) != with_shape) continue;
@@ -644,11 +642,12 @@ void ImpostorAtlas::draw(std::span<QuadDraw> quads, const glm::mat4& view_proj,
       data.emplace_back(q.right, q.alpha);
       data.emplace_back(q.up, float(q.slot.layer));
       data.emplace_back(float(q.slot.x) * inv, float(q.slot.y) * inv, float(size) * inv,
-                        float(mip_levels(size) - 1));
+                        float(sampling_[i].level));
       data.push_back(q.cuts);
-      glm::vec4 spans(0.0f);  // the bytes of the shape, read as two uints
-      if (shaped_[i]) std::memcpy(&spans, shaped_[i]->spans.data(), sizeof(QuadShape));
-      data.push_back(spans);
+      glm::vec4 last(0.0f);  // the bytes of the shape, read as two uints, then the dither
+      if (shaped_[i]) std::memcpy(&last, shaped_[i]->spans.data(), sizeof(QuadShape));
+      last.z = sampling_[i].dither;
+      data.push_back(last);
     }
   }
   const size_t bytes = data.size() * sizeof(glm::vec4);
@@ -659,14 +658,13 @@ void ImpostorAtlas::draw(std::span<QuadDraw> quads, const glm::mat4& view_proj,
     glNamedBufferStorage(quad_buf_, GLsizeiptr(quad_cap_), nullptr, GL_DYNAMIC_STORAGE_BIT);
   }
   glNamedBufferSubData(quad_buf_, 0, GLsizeiptr(bytes), data.data());
-  glVertexArrayVertexBuffer(quad_vao_, 0, quad_buf_, 0, kQuadAttribs * sizeof(glm::vec4));
+  glVertexArrayVertexBuffer(quad_vao_, 0, quad_buf_, 0, kQuadVec4s * sizeof(glm::vec4));
 
   glUseProgram(quad_prog_);
   glUniformMatrix4fv(glGetUniformLocation(quad_prog_, "u_view_proj"), 1, GL_FALSE,
                      glm::value_ptr(view_proj));
   glUniform1i(glGetUniformLocation(quad_prog_, "u_tex"), 0);
   glUniform1f(glGetUniformLocation(quad_prog_, "u_layer_texels"), float(layer_size()));
-  glUniform2f(glGetUniformLocation(quad_prog_, "u_viewport"), float(vp[2]), float(vp[3]));
   glEnable(GL_DEPTH_TEST);
   glDepthFunc(GL_LESS);
   glDepthMask(GL_TRUE);

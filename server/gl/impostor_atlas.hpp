@@ -140,6 +140,22 @@ float octagon_share(const glm::vec4& cuts);
 // span (rounded outwards to the 0-255 steps). No coverage, or rgba too short: every band empty.
 QuadShape shape_spans(std::span<const uint8_t> rgba, int size, int margin);
 
+// How a quad's texture is read, worked out once per quad on the CPU (the vertex shader passes it
+// on; llvmpipe would otherwise redo it for every vertex, and draw() needs the level to choose
+// a shape or the octagon). One mip level per quad, from its edges' lengths on screen at its
+// centre: what textureQueryLod gives at the centre (the larger axis), without per-fragment
+// derivatives, which cost llvmpipe about a tenth of the quads' time. Quads face the viewer and
+// stay beyond the critical distance, so the level hardly varies across one.
+struct QuadSampling {
+  float px = 0.0f;      // the shorter half-edge on screen, pixels; 0 where the quad's centre
+                        // or an edge's end is at or behind the eye (then lod 0, level 0)
+  float lod = 0.0f;     // log2(texels / px), texels = half the slot's edge
+  int level = 0;        // the mip level read: lod rounded, within [0, max_level]
+  float dither = 1.0f;  // 0: covered texels cut at one half, 1: dithered throughout (kQuadFragment)
+};
+QuadSampling quad_sampling(const QuadDraw& q, int slot_size, int max_level,
+                           const glm::mat4& view_proj, glm::vec2 viewport_px);
+
 // World-space quad for an instance from a model-space BakedQuad.
 QuadDraw place_quad(const BakedQuad& q, const InstanceGPU& inst, float model_height, Slot slot);
 
@@ -233,6 +249,7 @@ class ImpostorAtlas {
   std::vector<Pending> pending_;          // baked, shape not read yet (oldest first)
   std::vector<uint8_t> refine_rgba_;      // refine(): one slot's texels
   std::vector<const SlotShape*> shaped_;  // draw(): each quad's shape, or none
+  std::vector<QuadSampling> sampling_;    // draw(): each quad's
   size_t last_shaped_ = 0;
   bool shapes_on_ = true;
   size_t peak_bytes_ = 0;

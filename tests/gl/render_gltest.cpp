@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <glm/gtc/matrix_transform.hpp>
 #include <numeric>
 #include <set>
 #include <string>
@@ -478,6 +479,61 @@ TEST(ImpostorShape, SpansHoldEveryCoveredTexelWidened) {
     const int margin = int(next() % 5);
     EXPECT_EQ(covered_inside(rgba, n, margin, gl::shape_spans(rgba, n, margin)), 0u)
         << "size " << n << " margin " << margin;
+  }
+}
+
+// A quad's mip level, worked out on the CPU (pure CPU): hand-computed for a square quad facing a
+// 90-degree camera, whose half-edge of 1 at distance d is 1/d of the half-viewport.
+TEST(ImpostorSampling, LevelFromTheQuadsSizeOnScreen) {
+  const glm::mat4 vp = glm::perspective(glm::radians(90.0f), 1.0f, 0.1f, 1e8f) *
+                       glm::lookAt(glm::vec3(0.0f), glm::vec3(0, 0, -1), glm::vec3(0, 1, 0));
+  const auto at = [](float z, float alpha) {
+    gl::QuadDraw q;
+    q.centre = {0.0f, 0.0f, z};
+    q.right = {1.0f, 0.0f, 0.0f};
+    q.up = {0.0f, 1.0f, 0.0f};
+    q.alpha = alpha;
+    return q;
+  };
+  const glm::vec2 viewport(800.0f, 800.0f);
+  // 40 px from the centre to an edge, 64 texels: lod log2(64 / 40) = 0.678, level 1, dithered
+  // by the lod.
+  gl::QuadSampling s = gl::quad_sampling(at(-10.0f, 1.0f), 128, 5, vp, viewport);
+  EXPECT_NEAR(s.px, 40.0f, 1e-3f);
+  EXPECT_NEAR(s.lod, std::log2(64.0f / 40.0f), 1e-4f);
+  EXPECT_EQ(s.level, 1);
+  EXPECT_NEAR(s.dither, std::log2(64.0f / 40.0f), 1e-4f);
+  // Magnified (160 px for 64 texels): level 0, cut at one half; a cross-fade dithers anyway.
+  s = gl::quad_sampling(at(-2.5f, 1.0f), 128, 5, vp, viewport);
+  EXPECT_NEAR(s.px, 160.0f, 1e-2f);
+  EXPECT_EQ(s.level, 0);
+  EXPECT_EQ(s.dither, 0.0f);
+  EXPECT_EQ(gl::quad_sampling(at(-2.5f, 0.5f), 128, 5, vp, viewport).dither, 1.0f);
+  EXPECT_EQ(gl::quad_sampling(at(-2.5f, -0.5f), 128, 5, vp, viewport).dither, 1.0f);
+  // 5 px for 64 texels: lod 3.68, level 4, but the slot's chain ends at level 3.
+  s = gl::quad_sampling(at(-80.0f, 1.0f), 128, 5, vp, viewport);
+  EXPECT_NEAR(s.lod, std::log2(64.0f / 5.0f), 1e-3f);
+  EXPECT_EQ(s.level, 4);
+  EXPECT_EQ(gl::quad_sampling(at(-80.0f, 1.0f), 128, 3, vp, viewport).level, 3);
+  // A wide viewport: both half-edges are 30 px (the aspect divides x, the height scales y).
+  const glm::mat4 wide = glm::perspective(glm::radians(90.0f), 4.0f / 3.0f, 0.1f, 1e8f) *
+                         glm::lookAt(glm::vec3(0.0f), glm::vec3(0, 0, -1), glm::vec3(0, 1, 0));
+  EXPECT_NEAR(gl::quad_sampling(at(-10.0f, 1.0f), 128, 5, wide, {800.0f, 600.0f}).px, 30.0f, 1e-3f);
+  // Extremes: 1e7 away (the coarsest level), behind the eye, a degenerate matrix: finite, level 0
+  // where there is no size on screen.
+  s = gl::quad_sampling(at(-1e7f, 1.0f), 128, 5, vp, viewport);
+  EXPECT_GT(s.lod, 10.0f);
+  EXPECT_EQ(s.level, 5);
+  EXPECT_EQ(s.dither, 1.0f);
+  s = gl::quad_sampling(at(-10.0f, 1.0f), 0, 5, vp, viewport);  // an empty slot: no texels
+  EXPECT_TRUE(std::isfinite(s.lod));
+  EXPECT_EQ(s.level, 0);
+  for (const glm::mat4& m : {vp, glm::mat4(0.0f), glm::mat4(std::nanf(""))}) {
+    s = gl::quad_sampling(at(m == vp ? 10.0f : -10.0f, 1.0f), 128, 5, m, viewport);
+    EXPECT_EQ(s.px, 0.0f);
+    EXPECT_EQ(s.lod, 0.0f);
+    EXPECT_EQ(s.level, 0);
+    EXPECT_EQ(s.dither, 0.0f);
   }
 }
 
