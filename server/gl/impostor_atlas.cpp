@@ -10,11 +10,12 @@ namespace canopy::gl {
 namespace {
 
 constexpr int kMaxClasses = 8;
-// vec4s per drawn quad: centre, right, up, region, cuts, and the shape (two uints) with the
+// vec4s per drawn quad: centre, right, up, region, cuts, and the shape (three uints) with the
 // dither (a float); attributes 0-6.
 constexpr GLuint kQuadVec4s = 6;
 constexpr GLuint kQuadAttribs = 7;
-static_assert(kShapeRows == 4, "the quad vertex shader packs four bands into two uints");
+static_assert(kShapeRows == 4 && kShapeSteps == 32,
+              "the quad vertex shader packs four bands into two uints and the splits in one");
 
 constexpr const char* kQuadVertex = R"(#version 450 core
 layout(location = 0) in vec4 i_centre_tint;
@@ -22,7 +23,7 @@ layout(location = 1) in vec4 i_right_alpha;
 layout(location = 2) in vec4 i_up_layer;
 layout(location = 3) in vec4 i_region;  // texel rectangle in the layer: u0, v0, extent; level
 layout(location = 4) in vec4 i_cuts;    // the octagon: see octagon_cuts()
-layout(location = 5) in uvec2 i_spans;  // the shape: see shape_spans(), two bytes a band
+layout(location = 5) in uvec3 i_shape;  // QuadShape: two bytes a band, then the three splits
 layout(location = 6) in float i_dither; // QuadSampling::dither
 out vec2 v_uv;
 flat out float v_layer;
@@ -34,6 +35,7 @@ flat out float v_dither;
 uniform mat4 u_view_proj;
 uniform float u_layer_texels;
 uniform int u_shaped;  // 1: the shape, a strip of 16 vertices; 0: the octagon, 8
+const float kSteps = 32.0;  // kShapeSteps
 // The octagon's vertices counter-clockwise from the bottom edge (v0..v7), visited as a strip
 // 0 1 7 2 6 3 5 4; with no cuts the pairs on each corner coincide and it is the square.
 vec2 octagon_vertex(int k, vec4 s) {
@@ -49,13 +51,16 @@ vec2 octagon_vertex(int k, vec4 s) {
 const int kStrip[8] = int[](0, 1, 7, 2, 6, 3, 5, 4);
 // Band k's four corners (bottom left, bottom right, top left, top right) are vertices 4k to
 // 4k+3 of one strip; the two triangles joining a band to the next lie on one horizontal line
-// and have no area. An empty band (l > r) collapses onto the quad's axis.
+// and have no area. An empty band (l > r) collapses onto the quad's axis. Edge e of the bands
+// (0 and 4 the square's bottom and top) is at height QuadShape::edge(e) / kShapeSteps.
 vec2 shape_vertex(int k) {
   int band = k >> 2, corner = k & 3;
-  uint word = band < 2 ? i_spans.x : i_spans.y;
+  uint word = band < 2 ? i_shape.x : i_shape.y;
   uint pair = (word >> (16u * uint(band & 1))) & 0xffffu;
   float l = float(pair & 255u) / 127.5 - 1.0, r = float(pair >> 8u) / 127.5 - 1.0;
-  float y = 0.5 * float(band + (corner >> 1)) - 1.0;
+  int e = band + (corner >> 1);
+  float step = e == 0 ? 0.0 : e == 4 ? kSteps : float((i_shape.z >> (8u * uint(e - 1))) & 255u);
+  float y = 2.0 * step / kSteps - 1.0;
   return l > r ? vec2(0.0, y) : vec2((corner & 1) == 0 ? l : r, y);
 }
 void main() {
@@ -183,8 +188,9 @@ glm::vec4 octagon_cuts(std::span<const glm::vec2> points, float margin) {
 
 QuadShape shape_spans(std::span<const uint8_t> rgba, int size, int margin) {
   QuadShape out;
-  for (int k = 0; k < kShapeRows; ++k) out[size_t(2 * k)] = 255, out[size_t(2 * k + 1)] = 0;
-  if (size < kShapeRows || rgba.size() < size_t(size) * size_t(size) * 4) return out;
+  for (int k = 0; k < kShapeRows; ++k)
+    out.spans[size_t(2 * k)] = 255, out.spans[size_t(2 * k + 1)] = 0;
+  if (size < 1 || rgba.size() < size_t(size) * size_t(size) * 4) return out;
   margin = std::max(margin, 0);
   std::vector<int> lo(size_t(size), size), hi(size_t(size), -1);  // per texel row
   for (int y = 0; y < size; ++y) {
@@ -195,28 +201,54 @@ QuadShape shape_spans(std::span<const uint8_t> rgba, int size, int margin) {
       hi[size_t(y)] = x;
     }
   }
-  const int band = size / kShapeRows;
-  for (int k = 0; k < kShapeRows; ++k) {
-    int l = size, r = -1;
-    for (int y = std::max(0, k * band - margin); y < std::min(size, (k + 1) * band + margin); ++y) {
-      l = std::min(l, lo[size_t(y)]);
-      r = std::max(r, hi[size_t(y)]);
+  // A band from height step i to step j: the texel rows it overlaps, widened by the margin, and
+  // the covered columns there (widened too); its area in texels by steps.
+  constexpr int S = kShapeSteps;
+  struct Span {
+    int l = 0, r = -1;  // texel columns [l, r)
+  };
+  std::array<std::array<Span, S + 1>, S + 1> span{};
+  std::array<std::array<long, S + 1>, S + 1> area{};
+  for (int i = 0; i < S; ++i) {
+    int y = std::max(0, i * size / S - margin), l = size, r = -1;
+    for (int j = i + 1; j <= S; ++j) {
+      // Rows from the band's bottom (fixed for i) up to its top, which rises with j.
+      for (const int y1 = std::min(size, (j * size + S - 1) / S + margin); y < y1; ++y)
+        l = std::min(l, lo[size_t(y)]), r = std::max(r, hi[size_t(y)]);
+      if (r < l) continue;
+      span[size_t(i)][size_t(j)] = {std::max(0, l - margin), std::min(size, r + 1 + margin)};
+      area[size_t(i)][size_t(j)] =
+          long(span[size_t(i)][size_t(j)].r - span[size_t(i)][size_t(j)].l) * (j - i);
     }
-    if (r < l) continue;
+  }
+  const auto total = [&](int a, int b, int c) {
+    return area[0][size_t(a)] + area[size_t(a)][size_t(b)] + area[size_t(b)][size_t(c)] +
+           area[size_t(c)][S];
+  };
+  long best = total(out.splits[0], out.splits[1], out.splits[2]);  // equal quarters unless beaten
+  for (int a = 1; a < S; ++a)
+    for (int b = a + 1; b < S; ++b)
+      for (int c = b + 1; c < S; ++c)
+        if (const long t = total(a, b, c); t < best)
+          best = t, out.splits = {uint8_t(a), uint8_t(b), uint8_t(c)};
+  for (int k = 0; k < kShapeRows; ++k) {
+    const Span sp = span[size_t(out.edge(k))][size_t(out.edge(k + 1))];
+    if (sp.r <= sp.l) continue;
     // Texel x spans [x, x + 1) of the square's `size`; 255 steps across it, rounded outwards.
-    const double left = double(std::max(0, l - margin)) / double(size);
-    const double right = double(std::min(size, r + 1 + margin)) / double(size);
-    out[size_t(2 * k)] = uint8_t(std::clamp(std::floor(left * 255.0), 0.0, 255.0));
-    out[size_t(2 * k + 1)] = uint8_t(std::clamp(std::ceil(right * 255.0), 0.0, 255.0));
+    const double left = double(sp.l) / double(size), right = double(sp.r) / double(size);
+    out.spans[size_t(2 * k)] = uint8_t(std::clamp(std::floor(left * 255.0), 0.0, 255.0));
+    out.spans[size_t(2 * k + 1)] = uint8_t(std::clamp(std::ceil(right * 255.0), 0.0, 255.0));
   }
   return out;
 }
 
-float shape_share(const QuadShape& spans) {
+float shape_share(const QuadShape& shape) {
   float share = 0;
   for (int k = 0; k < kShapeRows; ++k) {
-    const int l = spans[size_t(2 * k)], r = spans[size_t(2 * k + 1)];
-    if (l <= r) share += float(r - l) / 255.0f / float(kShapeRows);
+    const int l = shape.spans[size_t(2 * k)], r = shape.spans[size_t(2 * k + 1)];
+    if (l <= r)
+      share +=
+          float(r - l) / 255.0f * float(shape.edge(k + 1) - shape.edge(k)) / float(kShapeSteps);
   }
   return share;
 }
@@ -355,9 +387,9 @@ bool ImpostorAtlas::init(const AtlasConfig& config, std::string& error) {
   for (GLuint a = 0; a < kQuadAttribs; ++a) {
     glEnableVertexArrayAttrib(quad_vao_, a);
     if (a == 5)
-      glVertexArrayAttribIFormat(quad_vao_, a, 2, GL_UNSIGNED_INT, a * 16);
+      glVertexArrayAttribIFormat(quad_vao_, a, 3, GL_UNSIGNED_INT, a * 16);
     else if (a == 6)
-      glVertexArrayAttribFormat(quad_vao_, a, 1, GL_FLOAT, GL_FALSE, 5 * 16 + 8);
+      glVertexArrayAttribFormat(quad_vao_, a, 1, GL_FLOAT, GL_FALSE, 5 * 16 + 12);
     else
       glVertexArrayAttribFormat(quad_vao_, a, 4, GL_FLOAT, GL_FALSE, a * 16);
     glVertexArrayAttribBinding(quad_vao_, a, 0);
@@ -644,9 +676,15 @@ void ImpostorAtlas::draw(std::span<QuadDraw> quads, const glm::mat4& view_proj,
       data.emplace_back(float(q.slot.x) * inv, float(q.slot.y) * inv, float(size) * inv,
                         float(sampling_[i].level));
       data.push_back(q.cuts);
-      glm::vec4 last(0.0f);  // the bytes of the shape, read as two uints, then the dither
-      if (shaped_[i]) std::memcpy(&last, shaped_[i]->spans.data(), sizeof(QuadShape));
-      last.z = sampling_[i].dither;
+      glm::vec4 last(0.0f);  // the bytes of the shape, read as three uints, then the dither
+      if (shaped_[i]) {
+        const QuadShape& b = shaped_[i]->bands;
+        std::array<uint32_t, 3> words{};
+        std::memcpy(words.data(), b.spans.data(), sizeof(b.spans));
+        words[2] = uint32_t(b.splits[0]) | uint32_t(b.splits[1]) << 8 | uint32_t(b.splits[2]) << 16;
+        std::memcpy(&last, words.data(), sizeof(words));
+      }
+      last.w = sampling_[i].dither;
       data.push_back(last);
     }
   }
@@ -693,8 +731,8 @@ int ImpostorAtlas::refine(int max_slots) {
     if (!slot.valid() || slot.size_class >= class_count() || slot.layer >= layers_) continue;
     read_slot(slot, refine_rgba_, 0);
     SlotShape& shape = shapes_[block_key(slot.size_class, slot.layer, slot.x, slot.y)];
-    shape.spans = shape_spans(refine_rgba_, size_of(slot.size_class), kShapeMarginTexels);
-    shape.share = shape_share(shape.spans);
+    shape.bands = shape_spans(refine_rgba_, size_of(slot.size_class), kShapeMarginTexels);
+    shape.share = shape_share(shape.bands);
     shape.octagon_share = pending_[i].octagon_share;
     ++done;
   }

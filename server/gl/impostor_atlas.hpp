@@ -16,11 +16,11 @@
 //   hull points), so the rasteriser does not shade the empty corners only to discard them (fill is
 //   what impostors cost on a software rasteriser). A quad drawn large (kShapeMinPx tall or more,
 //   at mip level 0 or 1) is drawn tighter still, once its slot has a shape: kShapeRows bands of
-//   the texture, each only as wide as the texels its tree covers there (shape_spans), which
-//   leaves out the empty sides of a crown on a bare trunk that the convex octagon keeps (where
-//   the octagon is the tighter, it is drawn). The shape is read from the baked texels by
-//   refine(), called when nothing is in flight (the frame before was finished), so no frame
-//   waits on its own bakes; until then the octagon is drawn. Shapes go in one draw, octagons
+//   the texture at heights chosen for it, each only as wide as the texels its tree covers there
+//   (shape_spans), which leaves out the empty sides of a crown on a bare trunk that the convex
+//   octagon keeps (where the octagon is the tighter, it is drawn). The shape is read from the baked
+//   texels by refine(), called when nothing is in flight (the frame before was finished), so no
+//   frame waits on its own bakes; until then the octagon is drawn. Shapes go in one draw, octagons
 //   in another. MEMORY: bytes() is everything held (array with mips, bake depth buffer). The
 //   array grows by doubling while it fits under max_bytes and never exceeds it, or is created
 //   full at init (initial_layers = kFillCap) and never grows.
@@ -111,33 +111,46 @@ struct QuadDraw {
 // its eight vertices on the square's edges. No points (or none finite): the whole square.
 glm::vec4 octagon_cuts(std::span<const glm::vec2> points, float margin);
 
-// Quad shapes: the slot's square cut into kShapeRows bands from the bottom (texture row 0) up;
-// band k is drawn only from spans[2k] to spans[2k + 1] (0 = the square's left edge, 255 its
-// right; l > r: nothing in that band). Four bands, not more, and only on quads kShapeMinPx
-// tall or more on screen: below that (and with 8 or 16 bands) the extra, thinner triangles
-// cost llvmpipe more than the fill they save (docs/results.md, thirty-first run).
+// Quad shapes: the slot's square cut into kShapeRows bands from the bottom (texture row 0) up,
+// at heights of the slot's choosing (multiples of 1/kShapeSteps: wherever the four bands
+// together are smallest, e.g. a band for the bare trunk and three for the crown); band k is
+// drawn only from spans[2k] to spans[2k + 1] (0 = the square's left edge, 255 its right; l >
+// r: nothing in that band). Four bands, not more, and only on quads kShapeMinPx tall or more
+// on screen: below that (and with 8 or 16 bands) the extra, thinner triangles cost llvmpipe
+// more than the fill they save (docs/results.md, thirty-first run).
 inline constexpr int kShapeRows = 4;
+inline constexpr int kShapeSteps = 32;
 inline constexpr float kShapeMinPx = 64.0f;
 // Texels a shape keeps around every covered texel, across and along: what bilinear sampling of
 // mip level 1 can reach (a level-1 texel spans two level-0 texels, its bilinear footprint one
 // more on each side). Quads drawn at level 2 or coarser are drawn as octagons.
 inline constexpr int kShapeMarginTexels = 3;
-using QuadShape = std::array<uint8_t, 2 * kShapeRows>;
+struct QuadShape {
+  std::array<uint8_t, 2 * kShapeRows> spans{};  // band k across: spans[2k] to spans[2k + 1]
+  std::array<uint8_t, kShapeRows - 1> splits{8, 16, 24};  // between bands, ascending
+  // Band k runs from height edge(k) to edge(k + 1), in 1/kShapeSteps of the square.
+  int edge(int k) const {
+    return k <= 0 ? 0 : k >= kShapeRows ? kShapeSteps : int(splits[size_t(k - 1)]);
+  }
+  bool empty(int k) const { return spans[size_t(2 * k)] > spans[size_t(2 * k + 1)]; }
+};
 // A slot's shape as refine() read it, and whether it is drawn: only where it covers no more
 // of the square than the octagon of the same bake (a round crown's octagon can be the tighter;
 // measured, asking for a tenth less lost most of the gain on thesis-23k-160).
 struct SlotShape {
-  QuadShape spans{};
+  QuadShape bands{};
   float share = 1.0f;          // of the square
   float octagon_share = 1.0f;  // of the square, the octagon of the same bake
   bool drawn() const { return share <= octagon_share; }
 };
 // The fraction of the square that a shape and an octagon (octagon_cuts) cover.
-float shape_share(const QuadShape& spans);
+float shape_share(const QuadShape& shape);
 float octagon_share(const glm::vec4& cuts);
 // The shape of a size x size RGBA8 square (rows bottom first, as GL reads them back): every
-// texel with alpha > 0, widened by `margin` texels across and along, lies inside its band's
-// span (rounded outwards to the 0-255 steps). No coverage, or rgba too short: every band empty.
+// texel with alpha > 0, widened by `margin` texels across and along, lies inside the span of
+// each band its widened rows reach (rounded outwards to the 0-255 steps), and the splits are
+// those that leave the least of the square inside (the equal quarters where none is smaller).
+// No coverage, or rgba too short: every band empty.
 QuadShape shape_spans(std::span<const uint8_t> rgba, int size, int margin);
 
 // How a quad's texture is read, worked out once per quad on the CPU (the vertex shader passes it

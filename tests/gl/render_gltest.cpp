@@ -408,61 +408,99 @@ TEST_F(RenderGL, ImpostorOctagonHoldsEveryCoveredTexel) {
 }
 
 // A shape's bands (pure CPU): every texel with alpha, widened by the margin across and along,
-// lies inside its band's span; bands with nothing near them are empty; bytes round outwards.
+// lies inside the span of every band its widened rows reach; bands with nothing near them are
+// empty; bytes round outwards; the splits leave no more of the square inside than any others.
 TEST(ImpostorShape, SpansHoldEveryCoveredTexelWidened) {
-  const auto covered_inside = [](const std::vector<uint8_t>& rgba, int n, int margin,
-                                 const gl::QuadShape& s) {
+  constexpr int S = gl::kShapeSteps;
+  // Texel rows [y, y + 1) and band k overlap where the band's heights reach into the row.
+  const auto in_band = [](const gl::QuadShape& s, int k, int n, int y) {
+    return s.edge(k) * n < (y + 1) * S && s.edge(k + 1) * n > y * S;
+  };
+  const auto covered_inside = [&](const std::vector<uint8_t>& rgba, int n, int margin,
+                                  const gl::QuadShape& s) {
     size_t bad = 0;
-    const int band = n / gl::kShapeRows;
     for (int y = 0; y < n; ++y)
       for (int x = 0; x < n; ++x) {
         if (rgba[(size_t(y) * size_t(n) + size_t(x)) * 4 + 3] == 0) continue;
-        for (int yy = std::max(0, y - margin); yy < std::min(n, y + margin + 1); ++yy) {
-          const int k = yy / band;
-          const double l = double(s[size_t(2 * k)]) / 255.0 * n;
-          const double r = double(s[size_t(2 * k + 1)]) / 255.0 * n;
-          bad += !(l <= double(std::max(0, x - margin)) + 1e-9 &&
-                   r >= double(std::min(n, x + 1 + margin)) - 1e-9);
-        }
+        for (int yy = std::max(0, y - margin); yy < std::min(n, y + margin + 1); ++yy)
+          for (int k = 0; k < gl::kShapeRows; ++k) {
+            if (!in_band(s, k, n, yy)) continue;
+            const double l = double(s.spans[size_t(2 * k)]) / 255.0 * n;
+            const double r = double(s.spans[size_t(2 * k + 1)]) / 255.0 * n;
+            bad += !(l <= double(std::max(0, x - margin)) + 1e-9 &&
+                     r >= double(std::min(n, x + 1 + margin)) - 1e-9);
+          }
       }
     return bad;
   };
-  const auto empty = [](const gl::QuadShape& s, int k) {
-    return s[size_t(2 * k)] > s[size_t(2 * k + 1)];
+  // What bands at these splits would hold, in texels by steps, worked out plainly.
+  const auto area_at = [&](const std::vector<uint8_t>& rgba, int n, int margin,
+                           std::array<int, 3> splits) {
+    gl::QuadShape at;
+    for (size_t i = 0; i < 3; ++i) at.splits[i] = uint8_t(splits[i]);
+    long area = 0;
+    for (int k = 0; k < gl::kShapeRows; ++k) {
+      int l = n, r = -1;
+      for (int y = 0; y < n; ++y) {
+        bool near = false;
+        for (int yy = std::max(0, y - margin); yy < std::min(n, y + margin + 1); ++yy)
+          near = near || in_band(at, k, n, yy);
+        if (!near) continue;
+        for (int x = 0; x < n; ++x)
+          if (rgba[(size_t(y) * size_t(n) + size_t(x)) * 4 + 3])
+            l = std::min(l, x), r = std::max(r, x);
+      }
+      if (r >= l)
+        area += long(std::min(n, r + 1 + margin) - std::max(0, l - margin)) *
+                (at.edge(k + 1) - at.edge(k));
+    }
+    return area;
+  };
+  const auto splits_of = [](const gl::QuadShape& s) {
+    return std::array<int, 3>{s.edge(1), s.edge(2), s.edge(3)};
   };
   {  // nothing covered, or too few bytes: every band empty
     const std::vector<uint8_t> none(64 * 64 * 4, 0);
     const gl::QuadShape s = gl::shape_spans(none, 64, 3);
-    for (int k = 0; k < gl::kShapeRows; ++k) EXPECT_TRUE(empty(s, k));
+    for (int k = 0; k < gl::kShapeRows; ++k) EXPECT_TRUE(s.empty(k));
+    EXPECT_EQ(gl::shape_share(s), 0.0f);
     const gl::QuadShape t = gl::shape_spans(std::span<const uint8_t>(none.data(), 100), 64, 3);
-    for (int k = 0; k < gl::kShapeRows; ++k) EXPECT_TRUE(empty(t, k));
+    for (int k = 0; k < gl::kShapeRows; ++k) EXPECT_TRUE(t.empty(k));
   }
-  {  // a lollipop: a wide crown over a two-texel trunk; the trunk's bands stay narrow
+  {  // a lollipop: a wide crown over a two-texel trunk; the trunk gets a band of its own
     const int n = 64;
     std::vector<uint8_t> rgba(size_t(n * n) * 4, 0);
     const auto set = [&](int x, int y) { rgba[(size_t(y) * n + size_t(x)) * 4 + 3] = 200; };
-    for (int y = 2; y < 30; ++y) set(31, y), set(32, y);  // trunk, bands 0-1
+    for (int y = 2; y < 30; ++y) set(31, y), set(32, y);  // trunk
     for (int y = 30; y < 62; ++y)
-      for (int x = 4; x < 60; ++x) set(x, y);  // crown, bands 1-3
+      for (int x = 4; x < 60; ++x) set(x, y);  // crown
     const gl::QuadShape s = gl::shape_spans(rgba, n, 3);
     EXPECT_EQ(covered_inside(rgba, n, 3, s), 0u);
-    // Band 0 (rows 0-15): the trunk, columns 31-32, widened by 3: [28, 36) of 64, in steps.
-    EXPECT_EQ(int(s[0]), int(std::floor(28.0 / 64.0 * 255.0)));
-    EXPECT_EQ(int(s[1]), int(std::ceil(36.0 / 64.0 * 255.0)));
-    EXPECT_LT(int(s[1]) - int(s[0]), 40) << "a narrow band where only the trunk is";
-    // Band 1 (rows 16-31) reaches the crown's first rows: as wide as the crown, widened.
-    EXPECT_EQ(int(s[2]), int(std::floor(1.0 / 64.0 * 255.0)));
+    // The trunk's bands end as high as they can with the crown 3 rows clear: rows 0-25, step
+    // 13 (below that how they are split is a tie), each as wide as columns 31-32 widened by 3:
+    // [28, 36) of 64, in steps of 1/255 rounded outwards.
+    int trunk = 1;
+    while (trunk < gl::kShapeRows && s.edge(trunk) != 13) ++trunk;
+    ASSERT_LT(trunk, gl::kShapeRows) << "a split at step 13";
+    for (int k = 0; k < trunk; ++k) {
+      EXPECT_EQ(int(s.spans[size_t(2 * k)]), int(std::floor(28.0 / 64.0 * 255.0)));
+      EXPECT_EQ(int(s.spans[size_t(2 * k + 1)]), int(std::ceil(36.0 / 64.0 * 255.0)));
+    }
+    // Everything above it as wide as the crown widened, [1, 63): 19 steps of 62 texels.
+    const double want = (13.0 * 8.0 + 19.0 * 62.0) / (32.0 * 64.0);
+    EXPECT_NEAR(double(gl::shape_share(s)), want, 0.01);
+    EXPECT_LT(area_at(rgba, n, 3, splits_of(s)), area_at(rgba, n, 3, {8, 16, 24}));
   }
-  {  // one covered texel near a band's edge reaches into the next band by the margin
+  {  // one covered texel: the one band that holds it is as tall as its rows widened, 5 of 32
     const int n = 32;
     std::vector<uint8_t> rgba(size_t(n * n) * 4, 0);
-    rgba[(size_t(7) * n + 20) * 4 + 3] = 1;  // row 7: band 0 ends at row 8
+    rgba[(size_t(7) * n + 20) * 4 + 3] = 1;
     const gl::QuadShape s = gl::shape_spans(rgba, n, 2);
-    EXPECT_FALSE(empty(s, 0));
-    EXPECT_FALSE(empty(s, 1));
-    EXPECT_TRUE(empty(s, 2));
-    EXPECT_TRUE(empty(s, 3));
     EXPECT_EQ(covered_inside(rgba, n, 2, s), 0u);
+    int full = 0;
+    for (int k = 0; k < gl::kShapeRows; ++k) full += !s.empty(k);
+    EXPECT_EQ(full, 1);
+    EXPECT_EQ(area_at(rgba, n, 2, splits_of(s)), 5 * 5);  // columns 18-22, rows 5-9
   }
   std::uint32_t state = 777;
   const auto next = [&] {
@@ -477,8 +515,19 @@ TEST(ImpostorShape, SpansHoldEveryCoveredTexelWidened) {
       rgba[(size_t(next() % uint32_t(n)) * n + next() % uint32_t(n)) * 4 + 3] =
           uint8_t(1 + next() % 255);
     const int margin = int(next() % 5);
-    EXPECT_EQ(covered_inside(rgba, n, margin, gl::shape_spans(rgba, n, margin)), 0u)
-        << "size " << n << " margin " << margin;
+    const gl::QuadShape s = gl::shape_spans(rgba, n, margin);
+    EXPECT_EQ(covered_inside(rgba, n, margin, s), 0u) << "size " << n << " margin " << margin;
+    ASSERT_TRUE(s.edge(1) > 0 && s.edge(1) < s.edge(2) && s.edge(2) < s.edge(3) && s.edge(3) < S);
+    const long chosen = area_at(rgba, n, margin, splits_of(s));
+    EXPECT_LE(chosen, area_at(rgba, n, margin, {8, 16, 24})) << "size " << n;
+    for (int t = 0; t < 8; ++t) {  // no other splits hold less
+      std::array<int, 3> other{};
+      do {
+        for (int& v : other) v = 1 + int(next() % uint32_t(S - 1));
+        std::sort(other.begin(), other.end());
+      } while (other[0] == other[1] || other[1] == other[2]);
+      EXPECT_LE(chosen, area_at(rgba, n, margin, other)) << "size " << n;
+    }
   }
 }
 
@@ -557,17 +606,18 @@ TEST_F(RenderGL, ImpostorShapeHoldsEveryCoveredTexel) {
     EXPECT_EQ(atlas.refine(), 1);
     EXPECT_EQ(atlas.pending_shapes(), 0u);
     ASSERT_TRUE(atlas.shape_of(slot, shape));
-    const gl::QuadShape& s = shape.spans;
+    const gl::QuadShape& s = shape.bands;
 
     std::vector<uint8_t> rgba;
     atlas.read_slot(slot, rgba);
-    const int n = atlas.size_of(slot.size_class), band = n / gl::kShapeRows;
+    const int n = atlas.size_of(slot.size_class);
     size_t covered = 0, outside = 0, in_octagon = 0;
     double in_shape = 0;
     const glm::vec4 c4 = q.cuts;
     for (int k = 0; k < gl::kShapeRows; ++k)
-      if (s[size_t(2 * k)] <= s[size_t(2 * k + 1)])
-        in_shape += double(s[size_t(2 * k + 1)] - s[size_t(2 * k)]) / 255.0 / gl::kShapeRows;
+      if (!s.empty(k))
+        in_shape += double(s.spans[size_t(2 * k + 1)] - s.spans[size_t(2 * k)]) / 255.0 *
+                    double(s.edge(k + 1) - s.edge(k)) / gl::kShapeSteps;
     for (int y = 0; y < n; ++y)
       for (int x = 0; x < n; ++x) {
         const float a = 2.0f * (float(x) + 0.5f) / float(n) - 1.0f;
@@ -575,10 +625,14 @@ TEST_F(RenderGL, ImpostorShapeHoldsEveryCoveredTexel) {
         in_octagon += a + c <= c4.x && a - c <= c4.y && -a + c <= c4.z && -a - c <= c4.w;
         if (rgba[(size_t(y) * size_t(n) + size_t(x)) * 4 + 3] == 0) continue;
         ++covered;
-        const int k = y / band;
-        const double l = double(s[size_t(2 * k)]) / 255.0 * n,
-                     r = double(s[size_t(2 * k + 1)]) / 255.0 * n;
-        outside += !(l <= double(x) && r >= double(x + 1));
+        for (int k = 0; k < gl::kShapeRows; ++k) {  // each band that reaches into the row
+          if (!(s.edge(k) * n < (y + 1) * gl::kShapeSteps &&
+                s.edge(k + 1) * n > y * gl::kShapeSteps))
+            continue;
+          const double l = double(s.spans[size_t(2 * k)]) / 255.0 * n,
+                       r = double(s.spans[size_t(2 * k + 1)]) / 255.0 * n;
+          outside += !(l <= double(x) && r >= double(x + 1));
+        }
       }
     EXPECT_GT(covered, size_t(n * n) / 10);
     EXPECT_EQ(outside, 0u) << "covered texels outside the shape";
