@@ -355,18 +355,28 @@ else:
     # per thread arena of 64 MB, so RSS may step up once by as much as an arena the first time
     # a thread's peak lands in one after the warm-up (seen once: +36 MB at t = 50 s, flat after).
     # A sample may land mid-frame, with llvmpipe's per-frame blocks in use (134-202 MB in one
-    # run): a third's least is its floor, which a leak raises.
+    # run): a third's least is its floor, which a leak raises. The floor also steps by 25-36 MB
+    # once in a while and stays there, up or down (seen in fresh-clone runs: 99.7 -> 125 MB at
+    # t = 30-35 s, 173 -> 137 MB at t = 100 s; per run it sits anywhere from 99 to 173 MB). A
+    # leak raises every third's floor; a step only one. So growth past the limit from the first
+    # third to the last fails only if it goes on from the middle third to the last as well, by
+    # more than half the limit: for a steady leak that is the same condition, for a step
+    # between the first two thirds it is not.
+    middle = post[third:-third] or post[third:third + 1]
     heap_ok = None
-    if all(r.get("heap_bytes") is not None for r in first + last):
+    if all(r.get("heap_bytes") is not None for r in first + middle + last):
         heap_a = min(r["heap_bytes"] for r in first)
+        heap_m = min(r["heap_bytes"] for r in middle)
         heap_b = min(r["heap_bytes"] for r in last)
         heap_limit = max(8 << 20, 0.05 * heap_a)
-        heap_ok = heap_b - heap_a <= heap_limit
+        heap_ok = heap_b - heap_a <= heap_limit or heap_b - heap_m <= heap_limit / 2
         check("heap in use grows within max(8 MB, 5 %)", heap_ok,
-              f"least {heap_a / 1048576:.1f} MB (first third) -> {heap_b / 1048576:.1f} MB (last "
-              f"third): {(heap_b - heap_a) / 1048576:+.1f} MB, limit {heap_limit / 1048576:.1f} MB")
-        fig.update({"heap_bytes_least_first_third": heap_a, "heap_bytes_least_last_third": heap_b,
-                    "heap_growth_limit_bytes": heap_limit})
+              f"least {heap_a / 1048576:.1f} MB (first third) -> {heap_m / 1048576:.1f} MB (middle) "
+              f"-> {heap_b / 1048576:.1f} MB (last third): {(heap_b - heap_a) / 1048576:+.1f} MB "
+              f"and {(heap_b - heap_m) / 1048576:+.1f} MB from the middle, limit "
+              f"{heap_limit / 1048576:.1f} MB (half from the middle)")
+        fig.update({"heap_bytes_least_first_third": heap_a, "heap_bytes_least_middle_third": heap_m,
+                    "heap_bytes_least_last_third": heap_b, "heap_growth_limit_bytes": heap_limit})
     arena_kb = 65536.0
     rss_ok = growth <= limit or (heap_ok is True and growth <= limit + arena_kb)
     check("RSS growth within max(16 MB, 5 %) (one 64 MB arena more with the heap in use flat)",
