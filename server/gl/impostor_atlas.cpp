@@ -663,7 +663,8 @@ void ImpostorAtlas::draw(std::span<QuadDraw> quads, const glm::mat4& view_proj,
     last_shaped_ += shaped_[i] != nullptr;
   }
   const float inv = 1.0f / float(layer_size());
-  std::vector<glm::vec4> data;
+  std::vector<glm::vec4>& data = quad_data_;
+  data.clear();
   data.reserve(quads.size() * kQuadVec4s);
   for (const bool with_shape : {true, false}) {
     for (size_t i = 0; i < quads.size(); ++i) {

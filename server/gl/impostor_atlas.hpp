@@ -263,6 +263,7 @@ class ImpostorAtlas {
   std::vector<uint8_t> refine_rgba_;      // refine(): one slot's texels
   std::vector<const SlotShape*> shaped_;  // draw(): each quad's shape, or none
   std::vector<QuadSampling> sampling_;    // draw(): each quad's
+  std::vector<glm::vec4> quad_data_;      // draw(): the instance attributes (kept: no allocation)
   size_t last_shaped_ = 0;
   bool shapes_on_ = true;
   size_t peak_bytes_ = 0;
