@@ -407,15 +407,22 @@ TEST_F(RenderGL, ImpostorOctagonHoldsEveryCoveredTexel) {
   }
 }
 
+// Texel row y of an n-texel square and band k of a shape overlap: the band's heights reach
+// into [y, y + 1).
+bool band_reaches_row(const gl::QuadShape& s, int k, int n, int y) {
+  return s.edge(k) * n < (y + 1) * gl::kShapeSteps && s.edge(k + 1) * n > y * gl::kShapeSteps;
+}
+// Texel column x lies inside band k's span.
+bool in_span(const gl::QuadShape& s, int k, int n, int x0, int x1) {
+  return double(s.spans[size_t(2 * k)]) / 255.0 * n <= double(x0) + 1e-9 &&
+         double(s.spans[size_t(2 * k + 1)]) / 255.0 * n >= double(x1) - 1e-9;
+}
+
 // A shape's bands (pure CPU): every texel with alpha, widened by the margin across and along,
 // lies inside the span of every band its widened rows reach; bands with nothing near them are
 // empty; bytes round outwards; the splits leave no more of the square inside than any others.
 TEST(ImpostorShape, SpansHoldEveryCoveredTexelWidened) {
   constexpr int S = gl::kShapeSteps;
-  // Texel rows [y, y + 1) and band k overlap where the band's heights reach into the row.
-  const auto in_band = [](const gl::QuadShape& s, int k, int n, int y) {
-    return s.edge(k) * n < (y + 1) * S && s.edge(k + 1) * n > y * S;
-  };
   const auto covered_inside = [&](const std::vector<uint8_t>& rgba, int n, int margin,
                                   const gl::QuadShape& s) {
     size_t bad = 0;
@@ -423,13 +430,9 @@ TEST(ImpostorShape, SpansHoldEveryCoveredTexelWidened) {
       for (int x = 0; x < n; ++x) {
         if (rgba[(size_t(y) * size_t(n) + size_t(x)) * 4 + 3] == 0) continue;
         for (int yy = std::max(0, y - margin); yy < std::min(n, y + margin + 1); ++yy)
-          for (int k = 0; k < gl::kShapeRows; ++k) {
-            if (!in_band(s, k, n, yy)) continue;
-            const double l = double(s.spans[size_t(2 * k)]) / 255.0 * n;
-            const double r = double(s.spans[size_t(2 * k + 1)]) / 255.0 * n;
-            bad += !(l <= double(std::max(0, x - margin)) + 1e-9 &&
-                     r >= double(std::min(n, x + 1 + margin)) - 1e-9);
-          }
+          for (int k = 0; k < gl::kShapeRows; ++k)
+            bad += band_reaches_row(s, k, n, yy) &&
+                   !in_span(s, k, n, std::max(0, x - margin), std::min(n, x + 1 + margin));
       }
     return bad;
   };
@@ -444,7 +447,7 @@ TEST(ImpostorShape, SpansHoldEveryCoveredTexelWidened) {
       for (int y = 0; y < n; ++y) {
         bool near = false;
         for (int yy = std::max(0, y - margin); yy < std::min(n, y + margin + 1); ++yy)
-          near = near || in_band(at, k, n, yy);
+          near = near || band_reaches_row(at, k, n, yy);
         if (!near) continue;
         for (int x = 0; x < n; ++x)
           if (rgba[(size_t(y) * size_t(n) + size_t(x)) * 4 + 3])
@@ -611,34 +614,31 @@ TEST_F(RenderGL, ImpostorShapeHoldsEveryCoveredTexel) {
     std::vector<uint8_t> rgba;
     atlas.read_slot(slot, rgba);
     const int n = atlas.size_of(slot.size_class);
-    size_t covered = 0, outside = 0, in_octagon = 0;
-    double in_shape = 0;
+    size_t covered = 0, outside = 0, in_octagon = 0, in_shape = 0;
     const glm::vec4 c4 = q.cuts;
-    for (int k = 0; k < gl::kShapeRows; ++k)
-      if (!s.empty(k))
-        in_shape += double(s.spans[size_t(2 * k + 1)] - s.spans[size_t(2 * k)]) / 255.0 *
-                    double(s.edge(k + 1) - s.edge(k)) / gl::kShapeSteps;
     for (int y = 0; y < n; ++y)
       for (int x = 0; x < n; ++x) {
         const float a = 2.0f * (float(x) + 0.5f) / float(n) - 1.0f;
         const float c = 2.0f * (float(y) + 0.5f) / float(n) - 1.0f;
         in_octagon += a + c <= c4.x && a - c <= c4.y && -a + c <= c4.z && -a - c <= c4.w;
+        // The texel's centre inside the band whose heights hold it, between its span's ends.
+        const double centre_step = (double(y) + 0.5) * gl::kShapeSteps / double(n);
+        for (int k = 0; k < gl::kShapeRows; ++k)
+          if (s.edge(k) <= centre_step && centre_step < s.edge(k + 1) && !s.empty(k)) {
+            const double u = (double(x) + 0.5) / double(n) * 255.0;
+            in_shape += s.spans[size_t(2 * k)] <= u && u <= s.spans[size_t(2 * k + 1)];
+          }
         if (rgba[(size_t(y) * size_t(n) + size_t(x)) * 4 + 3] == 0) continue;
         ++covered;
-        for (int k = 0; k < gl::kShapeRows; ++k) {  // each band that reaches into the row
-          if (!(s.edge(k) * n < (y + 1) * gl::kShapeSteps &&
-                s.edge(k + 1) * n > y * gl::kShapeSteps))
-            continue;
-          const double l = double(s.spans[size_t(2 * k)]) / 255.0 * n,
-                       r = double(s.spans[size_t(2 * k + 1)]) / 255.0 * n;
-          outside += !(l <= double(x) && r >= double(x + 1));
-        }
+        for (int k = 0; k < gl::kShapeRows; ++k)  // each band that reaches into the row
+          outside += band_reaches_row(s, k, n, y) && !in_span(s, k, n, x, x + 1);
       }
     EXPECT_GT(covered, size_t(n * n) / 10);
     EXPECT_EQ(outside, 0u) << "covered texels outside the shape";
     // The shares by formula agree with the texels counted (within the texel grid's rounding).
     const double octagon_counted = double(in_octagon) / double(n * n);
-    EXPECT_NEAR(double(shape.share), in_shape, 1e-6);
+    const double shape_counted = double(in_shape) / double(n * n);
+    EXPECT_NEAR(double(shape.share), shape_counted, 0.02);
     EXPECT_NEAR(double(shape.octagon_share), octagon_counted, 0.02);
     EXPECT_NEAR(gl::octagon_share(q.cuts), shape.octagon_share, 1e-6);
 
@@ -654,7 +654,7 @@ TEST_F(RenderGL, ImpostorShapeHoldsEveryCoveredTexel) {
     std::printf(
         "shape %.0f %% of the square against the octagon's %.0f %% (%s), %zu texels "
         "covered; frame against the octagon's: %zu bytes differ, %.1f dB\n",
-        100.0 * in_shape, 100.0 * double(shape.octagon_share),
+        100.0 * double(shape.share), 100.0 * double(shape.octagon_share),
         shape.drawn() ? "drawn" : "octagon drawn", covered, f.bytes, f.psnr);
     atlas.free(slot);
     EXPECT_FALSE(atlas.shape_of(slot, shape)) << "a freed slot keeps no shape";
