@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <deque>
 #include <filesystem>
 #include <fstream>
@@ -25,14 +26,21 @@ namespace canopy::itest {
 namespace proto = canopy::protocol;
 using Clock = std::chrono::steady_clock;
 
+// This process's scratch folder, made on first use and removed when the process exits (ctest
+// runs every test in a process of its own, so each would otherwise leave one behind).
 inline std::string temp_dir() {
-  static const std::string dir = [] {
-    auto d =
-        std::filesystem::temp_directory_path() / ("canopy-itest-" + std::to_string(::getpid()));
-    std::filesystem::create_directories(d);
-    return d.string();
+  static const std::filesystem::path* const dir = [] {
+    // Never destroyed, so the exit handler can still read it after static destructors ran.
+    auto* d = new std::filesystem::path(std::filesystem::temp_directory_path() /
+                                        ("canopy-itest-" + std::to_string(::getpid())));
+    std::filesystem::create_directories(*d);
+    std::atexit([] {
+      std::error_code ec;  // best effort: a folder left behind is no reason to fail the test
+      std::filesystem::remove_all(*dir, ec);
+    });
+    return d;
   }();
-  return dir;
+  return dir->string();
 }
 
 inline std::string write_file(const std::string& name, const std::string& text) {
