@@ -73,6 +73,16 @@ Decision Pacer::decide(std::int64_t now_us) {
   return {};
 }
 
+bool Pacer::moving(std::int64_t now_us) const {
+  return camera_seen_ && now_us - last_camera_us_ < config_.still_us;
+}
+
+double planned_fps(double own_fps, double demand_fps, bool refined) {
+  const auto rate = [](double v) { return v > 0.0 && std::isfinite(v) ? v : 0.0; };
+  const double fps = std::max(rate(own_fps), rate(demand_fps));
+  return refined ? std::max(1.0, fps / 2.0) : std::max(fps, 0.1);
+}
+
 void Pacer::on_render_start(FrameKind kind, std::int64_t now_us) {
   if (kind == FrameKind::none) return;
   dirty_ = false;

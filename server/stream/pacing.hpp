@@ -64,6 +64,8 @@ class Pacer {
 
   // What to do now. Prunes acks that timed out (hence not const).
   Decision decide(std::int64_t now_us);
+  // The camera moved within still_us: the session wants frames at its target rate.
+  bool moving(std::int64_t now_us) const;
 
   void on_render_start(FrameKind kind, std::int64_t now_us);  // a frame enters the pipeline
   void on_discarded();                         // a pipeline frame was dropped unsent
@@ -148,5 +150,14 @@ class ErrorBudget {
   std::deque<std::int64_t> errors_;
   RateWindow reply_window_;
 };
+
+// The rate one frame is planned for when one render thread serves several sessions.
+// `demand_fps` is the sum of the target rates of the sessions that want frames now (the moving
+// ones, and this one): planned at their sum, their frames together fit the thread's time, where
+// each planned at its own rate would fill it alone and the sessions would share out one
+// session's rate. Never below the session's own target (one session: its own). A refined frame
+// (the camera stopped) gets twice the budget: half that rate, at least 1 frame/s; a moving one
+// at least 0.1. A rate that is not a positive number counts as none.
+double planned_fps(double own_fps, double demand_fps, bool refined);
 
 }  // namespace canopy::stream

@@ -143,16 +143,23 @@ void RenderLoop::render_main() {
     // The two earliest frames due (now or later): best's is the first, and its latch may wait
     // only until the other's.
     std::int64_t first_due = kNever, other_due = kNever;
+    // The frame rate the moving sessions want in all: the render thread's time is theirs to
+    // share (planned_fps).
+    double moving_fps = 0.0;
+    bool best_moving = false;
     for (const auto& s : sessions) {
       std::lock_guard lock(s->mu);
       if (s->closed) continue;
+      const bool moving = s->pacer.moving(now);
+      if (moving) moving_fps += s->pacer.target_fps();
       const Decision d = s->pacer.decide(now);
       if (d.kind != FrameKind::none) {
         other_due = std::min(other_due, std::max(first_due, d.due_us));
         first_due = std::min(first_due, d.due_us);
       }
       if (d.kind != FrameKind::none && d.due_us <= now) {
-        if (!best || d.due_us < best_due) best = s, best_kind = d.kind, best_due = d.due_us;
+        if (!best || d.due_us < best_due)
+          best = s, best_kind = d.kind, best_due = d.due_us, best_moving = moving;
       } else if (d.due_us >= 0) {
         wake = std::min(wake, d.due_us);
       }
@@ -215,9 +222,13 @@ void RenderLoop::render_main() {
       req.camera = vit->second.last_good;
     }
     req.mode = set.mode == protocol::Mode::true_geometry ? engine::Mode::True : engine::Mode::Impostor;
-    // The still frame gets a larger frame budget, so the planner refreshes more impostors.
-    req.target_fps = float(refined ? std::max(1.0, set.target_fps / 2.0)
-                                   : set.target_fps / kMovingBudgetFraction);
+    // Planned for the rate all moving sessions want together (one session: its own), so that
+    // N viewers at 30 frames/s each get frames planned for 30 N a second rather than sharing
+    // out 30. The still frame gets a larger frame budget, so the planner refreshes more
+    // impostors.
+    const double demand_fps = moving_fps + (best_moving ? 0.0 : set.target_fps);
+    const double plan_fps = planned_fps(set.target_fps, demand_fps, refined);
+    req.target_fps = float(refined ? plan_fps : plan_fps / kMovingBudgetFraction);
     req.now_ms = double(t0) / 1000.0;
     // The still frame is off the schedule, so it owes nothing: without the last frame's time
     // the planner carries only unspent time into it, not the moving frames' debt.

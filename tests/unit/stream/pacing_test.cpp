@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <limits>
 #include <thread>
 #include <vector>
 
@@ -43,6 +44,39 @@ TEST(Pacer, SpawnFrameIsRefinedThenIdle) {
   EXPECT_EQ(s.step(0), FrameKind::refined);  // nothing moved yet: the spawn view is a still view
   for (std::int64_t t = 1; t < 2000; ++t) EXPECT_EQ(s.step(t * kMs), FrameKind::none);
   EXPECT_EQ(s.p.decide(2000 * kMs).due_us, -1);  // nothing to do until an event
+}
+
+TEST(Pacer, MovingWhileCamerasArriveWithinStillUs) {
+  Pacer p({.target_fps = 30, .still_us = 100 * kMs});
+  EXPECT_FALSE(p.moving(0));  // no camera yet: the spawn view is still
+  p.on_camera(50 * kMs);
+  EXPECT_TRUE(p.moving(50 * kMs));
+  EXPECT_TRUE(p.moving(149 * kMs));
+  EXPECT_FALSE(p.moving(150 * kMs));  // quiet for still_us: the refined frame's turn
+  p.on_camera(400 * kMs);
+  EXPECT_TRUE(p.moving(400 * kMs));
+}
+
+TEST(PlannedFps, SessionsSharingTheRenderThreadArePlannedAtTheirSum) {
+  // One session: its own rate; a refined frame half of it (twice the budget).
+  EXPECT_DOUBLE_EQ(planned_fps(30, 30, false), 30.0);
+  EXPECT_DOUBLE_EQ(planned_fps(30, 30, true), 15.0);
+  // Four moving sessions at 30: each frame is planned for 120 a second, so all four fit.
+  EXPECT_DOUBLE_EQ(planned_fps(30, 120, false), 120.0);
+  EXPECT_DOUBLE_EQ(planned_fps(30, 120, true), 60.0);
+  // Mixed rates: a 10 FPS session beside a 50 FPS one is planned at 60 too.
+  EXPECT_DOUBLE_EQ(planned_fps(10, 60, false), 60.0);
+  // Never below the session's own rate, and a refined frame at 1 frame/s at least.
+  EXPECT_DOUBLE_EQ(planned_fps(30, 12, false), 30.0);
+  EXPECT_DOUBLE_EQ(planned_fps(1, 1, true), 1.0);
+  // Rates that are not positive numbers count as none.
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  EXPECT_DOUBLE_EQ(planned_fps(nan, 60, false), 60.0);
+  EXPECT_DOUBLE_EQ(planned_fps(30, nan, false), 30.0);
+  EXPECT_DOUBLE_EQ(planned_fps(30, inf, false), 30.0);
+  EXPECT_DOUBLE_EQ(planned_fps(-5, -inf, true), 1.0);
+  EXPECT_DOUBLE_EQ(planned_fps(0, 0, false), 0.1);
 }
 
 TEST(Pacer, NewSessionIsDueBeforeOverdueOnes) {
