@@ -11,7 +11,8 @@
 //   pipeline (rendering/encoding/waiting for the socket) or sent and not yet acked. A frame
 //   that was never acked stops counting after `ack_timeout_us`, so a client that does not ack
 //   still receives (fewer) frames. At the late latch it says whether a camera message is due
-//   soon enough to wait for (latch_wait_until). Also: RateWindow (messages per second) and
+//   soon enough to wait for (latch_wait_until). planned_fps gives the rate a frame is planned
+//   for when sessions share the render thread. Also: RateWindow (messages per second) and
 //   ErrorBudget (SPEC.md section 6: 10 errors / 10 s, 10 replies / s).
 // USAGE
 //   Pacer p({.target_fps = 30});
@@ -20,6 +21,7 @@
 //   if (d.kind != FrameKind::none && d.due_us <= now) { p.on_render_start(d.kind, now); ... }
 //   p.on_sent(frame_id, now) / p.on_discarded() / p.on_ack(frame_id)
 //   if (p.latch_wait_until(now) > now) ...       // about to draw: a camera is due, wait for it
+//   planned_fps(own, sum over p.moving(now) sessions' target_fps, refined)  // the frame's rate
 // DOES NOT
 //   Lock, sleep, read a clock or know about sessions: every time is an argument (µs, any
 //   monotonic epoch), so the unit tests drive it with a fake clock.
