@@ -216,9 +216,9 @@ QuadShape shape_spans(std::span<const uint8_t> rgba, int size, int margin) {
       for (const int y1 = std::min(size, (j * size + S - 1) / S + margin); y < y1; ++y)
         l = std::min(l, lo[size_t(y)]), r = std::max(r, hi[size_t(y)]);
       if (r < l) continue;
-      span[size_t(i)][size_t(j)] = {std::max(0, l - margin), std::min(size, r + 1 + margin)};
-      area[size_t(i)][size_t(j)] =
-          long(span[size_t(i)][size_t(j)].r - span[size_t(i)][size_t(j)].l) * (j - i);
+      Span& sp = span[size_t(i)][size_t(j)];
+      sp = {std::max(0, l - margin), std::min(size, r + 1 + margin)};
+      area[size_t(i)][size_t(j)] = long(sp.r - sp.l) * (j - i);
     }
   }
   const auto total = [&](int a, int b, int c) {
@@ -245,10 +245,9 @@ QuadShape shape_spans(std::span<const uint8_t> rgba, int size, int margin) {
 float shape_share(const QuadShape& shape) {
   float share = 0;
   for (int k = 0; k < kShapeRows; ++k) {
-    const int l = shape.spans[size_t(2 * k)], r = shape.spans[size_t(2 * k + 1)];
-    if (l <= r)
-      share +=
-          float(r - l) / 255.0f * float(shape.edge(k + 1) - shape.edge(k)) / float(kShapeSteps);
+    if (shape.empty(k)) continue;
+    const int width = shape.spans[size_t(2 * k + 1)] - shape.spans[size_t(2 * k)];
+    share += float(width) / 255.0f * float(shape.edge(k + 1) - shape.edge(k)) / float(kShapeSteps);
   }
   return share;
 }
