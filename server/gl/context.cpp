@@ -3,8 +3,11 @@
 #include <epoxy/egl.h>
 #include <epoxy/gl.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstring>
+#include <map>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -15,6 +18,23 @@
 
 namespace canopy::gl {
 namespace {
+
+// EGL displays are process-wide and eglTerminate is not counted: terminating a display while
+// another thread's context still uses it breaks that context's EGL calls. So the contexts on
+// one display are counted here, and the last one to go terminates it. Creation is serialised
+// by the same lock. Never destroyed: a Context may be released during static destruction.
+std::mutex& display_mutex() {
+  static auto* mu = new std::mutex;
+  return *mu;
+}
+struct DisplayUse {
+  int contexts = 0;
+  bool software = false;  // its renderer is llvmpipe (or another software one)
+};
+std::map<EGLDisplay, DisplayUse>& display_users() {  // under display_mutex()
+  static auto* users = new std::map<EGLDisplay, DisplayUse>;
+  return *users;
+}
 
 bool has_extension(const char* list, const char* name) {
   if (!list) return false;
@@ -156,8 +176,20 @@ const char* platform_name(Platform p) {
 }
 
 Result<Context> Context::create(const ContextOptions& options) {
+  std::lock_guard lock(display_mutex());
+  std::vector<Attempt> tries = candidates(options.platform);
+  auto& users = display_users();
+  if (options.own_display && !users.empty() &&
+      std::all_of(users.begin(), users.end(), [](const auto& u) { return u.second.software; })) {
+    // Mesa's other display, its software device, before the default display; then the
+    // displays no live context uses first (a hardware display in use is shared instead).
+    if (options.platform == Platform::Auto)
+      tries.insert(tries.begin() + 2, Attempt{Platform::Device, device_display(true)});
+    std::stable_partition(tries.begin(), tries.end(),
+                          [&](const Attempt& a) { return users.count(a.display) == 0; });
+  }
   std::string errors;
-  for (const Attempt& a : candidates(options.platform)) {
+  for (const Attempt& a : tries) {
     if (a.display == EGL_NO_DISPLAY) {
       errors += std::string(errors.empty() ? "" : "; ") + platform_name(a.platform) +
                 ": not available";
@@ -167,7 +199,7 @@ Result<Context> Context::create(const ContextOptions& options) {
     const std::string err = make_context(a.display, options.debug, egl_ctx);
     if (!err.empty()) {
       errors += std::string(errors.empty() ? "" : "; ") + platform_name(a.platform) + ": " + err;
-      eglTerminate(a.display);
+      if (users.count(a.display) == 0) eglTerminate(a.display);
       continue;
     }
 #if defined(__SANITIZE_ADDRESS__)
@@ -185,6 +217,9 @@ Result<Context> Context::create(const ContextOptions& options) {
     c.info_.software = r.find("llvmpipe") != std::string::npos ||
                        r.find("softpipe") != std::string::npos ||
                        r.find("SWR") != std::string::npos;
+    DisplayUse& use = users[a.display];
+    ++use.contexts;
+    use.software = c.info_.software;
     c.info_.timer_queries = epoxy_gl_version() >= 33 || epoxy_has_gl_extension("GL_ARB_timer_query");
     if (options.debug && epoxy_gl_version() >= 43) {
       glEnable(GL_DEBUG_OUTPUT);
@@ -218,7 +253,15 @@ void Context::release() {
   if (!display_) return;
   eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
   if (context_) eglDestroyContext(display_, context_);
-  eglTerminate(display_);
+  {
+    std::lock_guard lock(display_mutex());
+    auto& users = display_users();
+    const auto it = users.find(display_);
+    if (it == users.end() || --it->second.contexts <= 0) {
+      if (it != users.end()) users.erase(it);
+      eglTerminate(display_);
+    }
+  }
   display_ = context_ = nullptr;
 }
 

@@ -22,7 +22,9 @@
 //
 // THREADING
 //   create() makes the context current on the calling thread; use it (and destroy it) on that
-//   thread only — the render thread. Context is move-only.
+//   thread only — the render thread. Context is move-only. Several threads may each create and
+//   own a context at once (the server's render threads): the contexts on one EGL display are
+//   counted, and only the last one released terminates the display.
 #pragma once
 
 #include <memory>
@@ -39,6 +41,12 @@ const char* platform_name(Platform p);
 
 struct ContextOptions {
   Platform platform = Platform::Auto;
+  // Prefer an EGL display no other live Context uses, where every display in use is a software
+  // renderer: Mesa's llvmpipe has one pool of rasteriser threads per display, shared by all of
+  // its contexts, so a second render thread gains only on a display of its own. Mesa offers two
+  // (surfaceless and the software EGL device, which Auto then also tries); past that, and on a
+  // hardware display, contexts share one.
+  bool own_display = false;
 #ifdef CANOPY_GL_DEBUG
   bool debug = true;   // KHR_debug output to stderr: on by default in debug builds
 #else
