@@ -23,7 +23,8 @@ namespace {
 
 using namespace canopy;
 
-constexpr const char* kUsage = R"(usage: canopy-server [--scene FILE] [--port 8080] [--host 127.0.0.1] [--config FILE.json] [options]
+constexpr const char* kUsage =
+    R"(usage: canopy-server [--scene FILE] [--port 8080] [--host 127.0.0.1] [--config FILE.json] [options]
 
 Serves the forest over WebSocket (ws://HOST:PORT/ws, subprotocol canopy.v1), the web viewer at
 GET /, GET /healthz (JSON) and GET /metrics (Prometheus text). Flags override --config keys.
@@ -43,6 +44,9 @@ GET /, GET /healthz (JSON) and GET /metrics (Prometheus text). Flags override --
   --token-file FILE       access token required (URL ?token= or hello.token); also env CANOPY_TOKEN
   --web-root DIR          viewer files (default: client-web/ next to the build)
   --encoder-threads N     JPEG encoder threads (default 2)
+  --render-threads N      GL contexts, each rendering its share of the sessions with its own
+                          impostor cache of impostors.cache_mb (default 1; 2 serves several
+                          viewers faster on a CPU-only machine)
   --max-camera-rate N     camera messages per second per session (default 240)
   --idle-timeout S        close (1008) a session that sent no message for S seconds (default 120)
   --half-open S           drop a connection silent for S seconds, PING sent at S/2 (default 40)
@@ -80,10 +84,31 @@ int usage_error(const std::string& msg) {
 
 // Returns 0 to go on, -1 after --help, or an exit code.
 int parse(int argc, char** argv, stream::ServerConfig& c) {
-  app::Args a({"scene", "port", "host", "config", "max-sessions", "target-fps", "width", "height", "max-width",
-               "max-height", "min-target-fps", "max-target-fps", "quality", "moving-quality", "min-quality",
-               "max-quality", "allowed-origins", "token-file", "web-root", "encoder-threads", "max-camera-rate",
-               "idle-timeout", "half-open", "gl"},
+  app::Args a({"scene",
+               "port",
+               "host",
+               "config",
+               "max-sessions",
+               "target-fps",
+               "width",
+               "height",
+               "max-width",
+               "max-height",
+               "min-target-fps",
+               "max-target-fps",
+               "quality",
+               "moving-quality",
+               "min-quality",
+               "max-quality",
+               "allowed-origins",
+               "token-file",
+               "web-root",
+               "encoder-threads",
+               "render-threads",
+               "max-camera-rate",
+               "idle-timeout",
+               "half-open",
+               "gl"},
               {"help"});
   if (!a.parse(argc, argv)) return usage_error(a.error());
   if (a.has("help")) return std::puts(kUsage), -1;
@@ -108,12 +133,18 @@ int parse(int argc, char** argv, stream::ServerConfig& c) {
   c.gl = a.str("gl", c.gl);
   if (a.has("allowed-origins")) c.allowed_origins = stream::split_list(a.str("allowed-origins", ""));
   struct IntFlag { const char* name; int* field; long long lo, hi; };
-  const IntFlag ints[] = {{"port", &c.port, 0, 65535}, {"max-sessions", &c.max_sessions, 1, 1024},
-                          {"width", &c.width, 16, 4096}, {"height", &c.height, 16, 4096},
-                          {"max-width", &c.max_width, 16, 4096}, {"max-height", &c.max_height, 16, 4096},
-                          {"quality", &c.quality, 1, 100}, {"moving-quality", &c.moving_quality, 1, 100},
-                          {"min-quality", &c.min_quality, 1, 100}, {"max-quality", &c.max_quality, 1, 100},
+  const IntFlag ints[] = {{"port", &c.port, 0, 65535},
+                          {"max-sessions", &c.max_sessions, 1, 1024},
+                          {"width", &c.width, 16, 4096},
+                          {"height", &c.height, 16, 4096},
+                          {"max-width", &c.max_width, 16, 4096},
+                          {"max-height", &c.max_height, 16, 4096},
+                          {"quality", &c.quality, 1, 100},
+                          {"moving-quality", &c.moving_quality, 1, 100},
+                          {"min-quality", &c.min_quality, 1, 100},
+                          {"max-quality", &c.max_quality, 1, 100},
                           {"encoder-threads", &c.encoder_threads, 1, 16},
+                          {"render-threads", &c.render_threads, 1, 8},
                           {"max-camera-rate", &c.max_camera_rate, 1, 10000},
                           {"half-open", &c.half_open_s, 2, 3600}};
   for (const IntFlag& f : ints) {

@@ -58,6 +58,7 @@ ConfigError apply_key(const std::string& k, const json& v, ServerConfig& c, std:
   if (k == "web_root") return get_str(v, k, c.web_root, e);
   if (k == "gl") return get_str(v, k, c.gl, e);
   if (k == "encoder_threads") return get_int(v, k, c.encoder_threads, e);
+  if (k == "render_threads") return get_int(v, k, c.render_threads, e);
   if (k == "max_camera_rate") return get_int(v, k, c.max_camera_rate, e);
   if (k == "still_ms") return get_num(v, k, c.still_ms, e);
   if (k == "latch_wait_ms") return get_num(v, k, c.latch_wait_ms, e);
@@ -130,6 +131,8 @@ ConfigError validate(const ServerConfig& c, std::string& e) {
   if (c.gl != "auto" && c.gl != "device" && c.gl != "surfaceless")
     return fail(ConfigError::out_of_range, e, "config: gl must be auto, device or surfaceless");
   if (!in(c.encoder_threads, 1, 16)) return fail(ConfigError::out_of_range, e, "config: encoder_threads must be 1..16");
+  if (!in(c.render_threads, 1, 8))
+    return fail(ConfigError::out_of_range, e, "config: render_threads must be 1..8");
   if (!in(c.max_camera_rate, 1, 10000)) return fail(ConfigError::out_of_range, e, "config: max_camera_rate must be 1..10000");
   if (!in(c.still_ms, 10.0, 10000.0)) return fail(ConfigError::out_of_range, e, "config: still_ms must be 10..10000");
   if (!in(c.latch_wait_ms, 0.0, 50.0))

@@ -12,8 +12,8 @@
 //   width, height, min_width, min_height, max_width, max_height, min_target_fps,
 //   max_target_fps, quality, moving_quality, min_quality, max_quality, allowed_origins
 //   (array of strings, exact Origin values; empty = any), token (access token; "" = none),
-//   scene, web_root, gl ("auto"|"device"|"surfaceless"), encoder_threads, max_camera_rate,
-//   still_ms, latch_wait_ms, idle_timeout_s, half_open_s.
+//   scene, web_root, gl ("auto"|"device"|"surfaceless"), encoder_threads, render_threads,
+//   max_camera_rate, still_ms, latch_wait_ms, idle_timeout_s, half_open_s.
 // DOES NOT
 //   Read files (the caller passes the text), touch sockets or GL. No secret is ever put into an
 //   error message.
@@ -47,6 +47,10 @@ struct ServerConfig {
   std::string web_root;                      // empty: <exe>/../../client-web
   std::string gl = "auto";
   int encoder_threads = 2;
+  // GL contexts, each on its own render thread with its own engine and impostor cache (of
+  // impostors.cache_mb each); sessions are shared out among them. More than one pays for
+  // several viewers on a software renderer (docs/results.md, "Capacity"), not for one.
+  int render_threads = 1;
   int max_camera_rate = 240;
   double still_ms = 100.0;  // camera quiet this long -> the refined frame
   // Longest wait, just before a moving frame is drawn, for a camera message that is due (never

@@ -1,5 +1,6 @@
 #include "stream/http_util.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <utility>
@@ -193,6 +194,13 @@ void ServerMetrics::render_parts(const RenderParts& parts) {
   impostors_shown_ += parts.impostors;
   failures_ += parts.failures;
   pops_ += parts.pops;
+  if (parts.thread >= 0 && std::size_t(parts.thread) < thread_frames_.size())
+    ++thread_frames_[std::size_t(parts.thread)];
+}
+
+void ServerMetrics::render_threads(int n) {
+  std::lock_guard lock(mu_);
+  thread_frames_.assign(std::size_t(std::max(1, n)), 0);
 }
 
 void ServerMetrics::frame_dropped() {
@@ -280,6 +288,16 @@ std::string ServerMetrics::prometheus(int sessions, int capacity) const {
           "Impostor pops (GREMM.md §10): a tree switched between impostors rendered "
           "failure_angle_deg or more apart from one frame to the next (cross-faded).",
           pops_);
+  out.append(
+      "# HELP canopy_render_thread_frames_total Frames rendered (sent or not) by each render "
+      "thread (render_threads); sessions are shared out among the threads.\n"
+      "# TYPE canopy_render_thread_frames_total counter\n");
+  for (std::size_t i = 0; i < thread_frames_.size(); ++i)
+    out.append("canopy_render_thread_frames_total{thread=\"")
+        .append(std::to_string(i))
+        .append("\"} ")
+        .append(std::to_string(thread_frames_[i]))
+        .append("\n");
   counter(out, "canopy_frames_dropped_total", "Frames replaced by a newer one before sending.", frames_dropped_);
   counter(out, "canopy_bytes_sent_total", "Binary frame bytes written.", bytes_sent_);
   counter(out, "canopy_impostor_cache_bytes", "Impostor cache bytes, all views.", cache_bytes_, "gauge");
@@ -291,7 +309,9 @@ std::string ServerMetrics::prometheus(int sessions, int capacity) const {
   counter(out, "canopy_impostor_cache_entries", "Impostor cache entries, all views.", cache_entries_, "gauge");
   counter(out, "canopy_impostor_texture_bytes",
           "GPU memory the impostor atlas holds (arrays, mips, bake depth).", atlas_bytes_, "gauge");
-  counter(out, "canopy_impostor_budget_bytes", "impostors.cache_mb in bytes; both totals stay within it.",
+  counter(out, "canopy_impostor_budget_bytes",
+          "impostors.cache_mb in bytes, times render_threads (a cache each); both totals stay "
+          "within it.",
           budget_bytes_, "gauge");
   frame_.write(out, "canopy_frame_seconds", "Server time per frame: render + readback + encode.");
   render_.write(out, "canopy_render_seconds", "Render + readback time per frame.");

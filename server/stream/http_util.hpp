@@ -88,9 +88,12 @@ class ServerMetrics {
     std::optional<double> scene_quality = std::nullopt;  // impostored frames: the plan's (eq 5.7)
     // impostored frames: impostors drawn, and GREMM.md §10's failures and pops among them
     std::uint32_t impostors = 0, failures = 0, pops = 0;
+    int thread = 0;  // which render thread drew it (0 .. render_threads - 1)
   };
   // Render thread, every frame rendered (sent or not). Empty parts are not observed.
   void render_parts(const RenderParts& parts);
+  // How many render threads the server runs (each counts its frames from 0); default 1.
+  void render_threads(int n);
   void session_opened();
   void session_rejected(std::string_view reason);  // full, unauthorized, ...
   void session_timed_out();                        // idle timeout (1008 idle_timeout)
@@ -98,8 +101,9 @@ class ServerMetrics {
   void camera_latched();  // render thread: a frame drawn from a camera newer than it planned for
   void latch_waited(double seconds);  // render thread: waited at the latch for a camera due
   void protocol_error();
-  // Impostor cache totals (render thread): bytes the entries use, entries, and the GPU memory
-  // the texture atlas holds (arrays, mips, bake depth), all bounded by the budget.
+  // Impostor cache totals (render threads: the sums over their caches): bytes the entries use,
+  // entries, and the GPU memory the texture atlases hold (arrays, mips, bake depth), all
+  // bounded by the budget.
   void cache(std::uint64_t bytes, std::uint64_t entries, std::uint64_t atlas_bytes,
              std::uint64_t budget_bytes);
   std::string prometheus(int sessions, int capacity) const;
@@ -111,6 +115,8 @@ class ServerMetrics {
   std::uint64_t timed_out_ = 0, nonfinite_ = 0, latched_ = 0, floor_bound_ = 0, leading_ = 0;
   std::uint64_t impostors_shown_ = 0, failures_ = 0, pops_ = 0;
   std::uint64_t cache_bytes_ = 0, cache_entries_ = 0, atlas_bytes_ = 0, budget_bytes_ = 0;
+  std::vector<std::uint64_t> thread_frames_ =
+      std::vector<std::uint64_t>(1, 0);  // per render thread
   Histogram frame_, render_, encode_, latency_;
   Histogram plan_, bake_, draw_, readback_, latch_wait_, scene_quality_;
 };

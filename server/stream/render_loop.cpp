@@ -1,5 +1,6 @@
 #include "stream/render_loop.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -56,17 +57,22 @@ struct ViewState {
 
 }  // namespace
 
-RenderLoop::RenderLoop(const engine::Forest& forest, const impostor::Config& cfg, Hub& hub, ServerMetrics& metrics,
-                       const RenderConfig& rc)
-    : forest_(forest), cfg_(cfg), hub_(hub), metrics_(metrics), rc_(rc) {}
+RenderLoop::RenderLoop(const engine::Forest& forest, const impostor::Config& cfg, Hub& hub,
+                       ServerMetrics& metrics, const RenderConfig& rc)
+    : forest_(forest), cfg_(cfg), hub_(hub), metrics_(metrics), rc_(rc) {
+  rc_.render_threads = std::max(1, rc_.render_threads);
+  cache_totals_.assign(std::size_t(rc_.render_threads), CacheTotals{});
+  metrics_.render_threads(rc_.render_threads);
+}
 
 RenderLoop::~RenderLoop() { stop(); }
 
 bool RenderLoop::start(std::string& error) {
-  render_thread_ = std::thread([this] { render_main(); });
+  for (int i = 0; i < rc_.render_threads; ++i)
+    render_threads_.emplace_back([this, i] { render_main(i); });
   std::unique_lock lock(state_mu_);
-  state_cv_.wait(lock, [&] { return state_ != 0; });
-  if (state_ < 0) {
+  state_cv_.wait(lock, [&] { return ready_ + failed_ == rc_.render_threads; });
+  if (failed_ > 0) {
     error = start_error_;
     lock.unlock();
     stop();
@@ -84,7 +90,9 @@ void RenderLoop::stop() {
   }
   hub_.notify_render();
   job_cv_.notify_all();
-  if (render_thread_.joinable()) render_thread_.join();
+  for (auto& t : render_threads_)
+    if (t.joinable()) t.join();
+  render_threads_.clear();
   for (auto& t : encoders_)
     if (t.joinable()) t.join();
   encoders_.clear();
@@ -97,9 +105,47 @@ std::string RenderLoop::gl_renderer() const {
   return gl_renderer_;
 }
 
-// ---- render thread ----
-void RenderLoop::render_main() {
-  auto ctx = gl::Context::create({.platform = rc_.platform, .debug = false});
+void RenderLoop::assign_threads(const std::vector<std::shared_ptr<Session>>& sessions) {
+  std::lock_guard assign(assign_mu_);
+  std::vector<int> load(std::size_t(rc_.render_threads), 0);
+  std::vector<Session*> unassigned;
+  for (const auto& s : sessions) {
+    std::lock_guard lock(s->mu);
+    if (s->closed) continue;
+    if (s->render_thread >= 0 && s->render_thread < rc_.render_threads)
+      ++load[std::size_t(s->render_thread)];
+    else
+      unassigned.push_back(s.get());
+  }
+  if (unassigned.empty()) return;
+  for (Session* s : unassigned) {
+    const auto least = std::min_element(load.begin(), load.end());
+    ++*least;
+    std::lock_guard lock(s->mu);
+    s->render_thread = int(least - load.begin());
+  }
+  if (rc_.render_threads > 1) hub_.notify_render();  // the others may sleep until their next due
+}
+
+void RenderLoop::report_cache(int index, const CacheTotals& totals) {
+  CacheTotals sum;
+  {
+    std::lock_guard lock(cache_mu_);
+    cache_totals_[std::size_t(index)] = totals;
+    for (const CacheTotals& t : cache_totals_) {
+      sum.bytes += t.bytes;
+      sum.entries += t.entries;
+      sum.atlas_bytes += t.atlas_bytes;
+      sum.budget_bytes += t.budget_bytes;
+    }
+  }
+  metrics_.cache(sum.bytes, sum.entries, sum.atlas_bytes, sum.budget_bytes);
+}
+
+// ---- render threads ----
+void RenderLoop::render_main(int index) {
+  auto ctx = gl::Context::create(
+      {.platform = rc_.platform, .own_display = rc_.render_threads > 1, .debug = false});
   std::unique_ptr<engine::Engine> eng;
   std::string err;
   if (ctx) {
@@ -110,9 +156,9 @@ void RenderLoop::render_main() {
   }
   {
     std::lock_guard lock(state_mu_);
-    state_ = eng ? 1 : -1;
-    start_error_ = err;
-    if (ctx) gl_renderer_ = ctx->info().renderer;
+    ++(eng ? ready_ : failed_);
+    if (!eng && start_error_.empty()) start_error_ = err;
+    if (ctx && gl_renderer_.empty()) gl_renderer_ = ctx->info().renderer;
   }
   state_cv_.notify_all();
   if (!eng) return;
@@ -125,10 +171,12 @@ void RenderLoop::render_main() {
   // thread's period but the waits: without it the stream ran 0.2 ms a frame behind its schedule.
   std::int64_t prev_end = -1, waited_us = 0;
   std::uint64_t prev_id = 0;
+  std::uint64_t seen = 0;  // Hub::wait_render's count for this thread
 
   while (!stop_) {
     const auto sessions = hub_.snapshot();
-    // Forget views of sessions that left (their impostors stay in the shared cache).
+    assign_threads(sessions);
+    // Forget views of sessions that left (their impostors stay in this thread's cache).
     for (auto it = views.begin(); it != views.end();) {
       const bool live = std::any_of(sessions.begin(), sessions.end(), [&](const auto& s) { return s->id == it->first; });
       it = live ? std::next(it) : views.erase(it);
@@ -149,7 +197,7 @@ void RenderLoop::render_main() {
     bool best_moving = false;
     for (const auto& s : sessions) {
       std::lock_guard lock(s->mu);
-      if (s->closed) continue;
+      if (s->closed || s->render_thread != index) continue;
       const bool moving = s->pacer.moving(now);
       if (moving) moving_fps += s->pacer.target_fps();
       const Decision d = s->pacer.decide(now);
@@ -165,13 +213,14 @@ void RenderLoop::render_main() {
       }
     }
     if (now >= next_cache_report) {
-      const auto cs = eng->cache().stats();  // one cache, shared by every session's planner
-      metrics_.cache(cs.bytes, cs.entries, eng->atlas_bytes(), cs.budget_bytes);
+      const auto cs =
+          eng->cache().stats();  // this thread's cache, shared by its sessions' planners
+      report_cache(index, {cs.bytes, cs.entries, eng->atlas_bytes(), cs.budget_bytes});
       next_cache_report = now + 1'000'000;
     }
     if (!best) {
       const std::int64_t w0 = now_us();
-      hub_.wait_render(wake);
+      hub_.wait_render(wake, seen);
       waited_us += now_us() - w0;
       continue;
     }
@@ -239,7 +288,7 @@ void RenderLoop::render_main() {
     // forest at 800x600 with 60 cameras a second, latency p50 / p95 fell by about 5 / 4 ms at
     // the same frame rate (docs/results.md, eighteenth run).
     req.refresh_camera = [&](scene::Camera& cam) {
-      if (!refined) wait_for_due_camera(*best, other_due);
+      if (!refined) wait_for_due_camera(*best, other_due, seen);
       std::lock_guard lock(best->mu);
       if (best->camera_seq == job.header.camera_seq) return false;
       const scene::Camera newer = to_camera(best->pose);
@@ -263,6 +312,7 @@ void RenderLoop::render_main() {
       parts.draw_s = st.draw_ms / 1000.0;
     }
     parts.readback_s = ms_between(tr, t1) / 1000.0;
+    parts.thread = index;
     parts.floor_bound = st.floor_bound;
     parts.leading = st.leading;
     if (req.mode == engine::Mode::Impostor) {
@@ -296,7 +346,7 @@ void RenderLoop::render_main() {
   eng.reset();  // GL objects go before the context
 }
 
-void RenderLoop::wait_for_due_camera(Session& s, std::int64_t other_due) {
+void RenderLoop::wait_for_due_camera(Session& s, std::int64_t other_due, std::uint64_t& seen) {
   std::int64_t until = 0;
   std::uint32_t seq = 0;
   {
@@ -307,7 +357,7 @@ void RenderLoop::wait_for_due_camera(Session& s, std::int64_t other_due) {
   const std::int64_t t0 = now_us();
   if (until <= t0) return;
   while (!stop_ && now_us() < until) {
-    hub_.wait_render(until);  // woken by any event: only the new camera ends the wait
+    hub_.wait_render(until, seen);  // woken by any event: only the new camera ends the wait
     std::lock_guard lock(s.mu);
     if (s.camera_seq != seq || s.closed) break;
   }

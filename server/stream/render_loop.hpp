@@ -1,13 +1,22 @@
-// canopy::stream::RenderLoop — the render thread (GL context + engine) and the JPEG encoder pool.
+// canopy::stream::RenderLoop — the render threads (GL context + engine each) and the JPEG
+// encoder pool.
 //
 // THREADS AND OWNERSHIP
-//   - render thread (one): creates the GL context, the Engine, one engine::View per session and
-//     one gl::Framebuffer per distinct frame size; all of them live and die on this thread.
-//     It serves sessions by deadline (earliest Pacer due time first), reads the pixels back
+//   - render threads (`render_threads`, default 1): each creates its own GL context (on an EGL
+//     display of its own where the renderer is llvmpipe: gl::ContextOptions::own_display),
+//     Engine (with its own impostor cache and atlas of `impostors.cache_mb` each: the server
+//     holds render_threads times the budget), one engine::View per session it draws and one
+//     gl::Framebuffer per distinct frame size; all of them live and die on that thread. A
+//     session is drawn by one thread only, chosen when a thread first sees it (the one with
+//     fewest live sessions), so its view, planner state and cached impostors stay with it.
+//     Each thread serves its sessions by deadline (earliest Pacer due time first), plans each
+//     frame for the rate its own moving sessions want together, reads the pixels back
 //     synchronously and hands the RGBA image to the encoder queue. Its only waits: for the
 //     next due frame (Hub::wait_render) and, at a moving frame's late latch, for a camera due
-//     within latch_wait_ms (never past another session's due frame, and not in a frame that
-//     started behind its schedule).
+//     within latch_wait_ms (never past another of its sessions' due frames, and not in a frame
+//     that started behind its schedule). Several threads pay on a software renderer, where one
+//     thread's submission leaves llvmpipe's rasteriser threads waiting (docs/results.md,
+//     "Capacity"); the Forest is shared read-only.
 //   - encoder threads (`encoder_threads`, default 2): each owns a codec::JpegEncoder; they
 //     encode, put the frame into the session's outbox (newest only) and post the session to
 //     the Hub, which wakes the lws service thread (lws_cancel_service()).
@@ -15,10 +24,11 @@
 //   max_in_flight frames in the pipeline, so memory never grows with a slow client.
 // USAGE
 //   RenderLoop loop(forest, impostor_cfg, hub, metrics, {.platform = gl::Platform::Auto});
-//   if (!loop.start(err)) die(err);     // blocks until the GL context and engine are ready
+//   if (!loop.start(err)) die(err);     // blocks until every GL context and engine is ready
 //   ... loop.stop();                    // joins every thread (also done by the destructor)
 // DOES NOT
-//   Touch sockets or lws, parse messages, or decide protocol errors.
+//   Touch sockets or lws, parse messages, or decide protocol errors; move a session from one
+//   render thread to another (a thread's sessions wait for it even when another is idle).
 #pragma once
 
 #include <atomic>
@@ -42,6 +52,7 @@ namespace canopy::stream {
 struct RenderConfig {
   gl::Platform platform = gl::Platform::Auto;
   int encoder_threads = 2;
+  int render_threads = 1;  // GL contexts, each on its own thread with its own engine
 };
 
 class RenderLoop {
@@ -65,11 +76,19 @@ class RenderLoop {
     std::uint64_t render_no = 0;
     double render_ms = 0;
   };
-  void render_main();
+  void render_main(int index);
   void encode_main();
+  // Gives each session no render thread draws yet to the thread with fewest live sessions.
+  void assign_threads(const std::vector<std::shared_ptr<Session>>& sessions);
   // The late latch of a moving frame: waits (at most until other_due, another session's frame)
-  // for a camera the session's Pacer says is due (Pacer::latch_wait_until).
-  void wait_for_due_camera(Session& s, std::int64_t other_due);
+  // for a camera the session's Pacer says is due (Pacer::latch_wait_until). `seen`: the render
+  // thread's Hub::wait_render count.
+  void wait_for_due_camera(Session& s, std::int64_t other_due, std::uint64_t& seen);
+  // Reports the sum of every thread's cache totals, `index`'s set to `totals`.
+  struct CacheTotals {
+    std::uint64_t bytes = 0, entries = 0, atlas_bytes = 0, budget_bytes = 0;
+  };
+  void report_cache(int index, const CacheTotals& totals);
   void push_job(Job job);
   void deliver(Job& job, EncodedFrame frame);
 
@@ -80,13 +99,18 @@ class RenderLoop {
   RenderConfig rc_;
 
   std::atomic<bool> stop_{false};
-  std::thread render_thread_;
+  std::vector<std::thread> render_threads_;
   std::vector<std::thread> encoders_;
 
   mutable std::mutex state_mu_;  // guards the start handshake and gl_renderer_
   std::condition_variable state_cv_;
-  int state_ = 0;  // 0 starting, 1 ready, -1 failed
+  int ready_ = 0, failed_ = 0;  // render threads whose engine is up / could not start
   std::string start_error_, gl_renderer_;
+
+  std::mutex assign_mu_;  // one assign_threads at a time
+
+  std::mutex cache_mu_;
+  std::vector<CacheTotals> cache_totals_;  // per render thread
 
   std::mutex job_mu_;
   std::condition_variable job_cv_;

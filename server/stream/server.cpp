@@ -115,10 +115,16 @@ struct WsPss {
 
 class Server::Impl {
  public:
-  Impl(const ServerConfig& cfg, const engine::Forest& forest, const impostor::Config& icfg, const ServerPaths& paths)
-      : cfg_(cfg), forest_(forest), paths_(paths), limits_(limits_of(cfg)),
+  Impl(const ServerConfig& cfg, const engine::Forest& forest, const impostor::Config& icfg,
+       const ServerPaths& paths)
+      : cfg_(cfg),
+        forest_(forest),
+        paths_(paths),
+        limits_(limits_of(cfg)),
         render_(forest, icfg, hub_, metrics_,
-                RenderConfig{.platform = platform_of(cfg.gl), .encoder_threads = cfg.encoder_threads}) {
+                RenderConfig{.platform = platform_of(cfg.gl),
+                             .encoder_threads = cfg.encoder_threads,
+                             .render_threads = cfg.render_threads}) {
     compute_scene_info();
   }
   ~Impl() {

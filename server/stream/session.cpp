@@ -14,7 +14,7 @@ void Hub::add(std::shared_ptr<Session> s) {
   {
     std::lock_guard lock(mu_);
     sessions_.push_back(std::move(s));
-    poked_ = true;
+    ++pokes_;
   }
   cv_.notify_all();
 }
@@ -27,7 +27,7 @@ void Hub::remove(std::uint64_t id) {
     if (it == sessions_.end()) return;
     gone = *it;
     sessions_.erase(it);
-    poked_ = true;
+    ++pokes_;
   }
   {
     std::lock_guard lock(gone->mu);
@@ -50,16 +50,16 @@ std::size_t Hub::size() const {
 void Hub::notify_render() {
   {
     std::lock_guard lock(mu_);
-    poked_ = true;
+    ++pokes_;
   }
   cv_.notify_all();
 }
 
-void Hub::wait_render(std::int64_t deadline_us) {
+void Hub::wait_render(std::int64_t deadline_us, std::uint64_t& seen) {
   std::unique_lock lock(mu_);
   const std::int64_t wait = std::max<std::int64_t>(0, deadline_us - now_us());
-  cv_.wait_for(lock, std::chrono::microseconds(wait), [&] { return poked_; });
-  poked_ = false;
+  cv_.wait_for(lock, std::chrono::microseconds(wait), [&] { return pokes_ != seen; });
+  seen = pokes_;
 }
 
 void Hub::set_wake(std::function<void()> wake) {

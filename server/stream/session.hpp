@@ -4,6 +4,8 @@
 //   - lws service thread: creates the Session at `hello`, writes camera/settings, acks, takes
 //     the outbox frame in the WRITEABLE callback, marks `closed` when the socket closes.
 //   - render thread: reads camera/settings, asks the Pacer what to draw, writes render stats.
+//     With several render threads each session is drawn by one of them only (`render_thread`,
+//     set once by RenderLoop when a thread first sees it); the others skip it.
 //   - encoder threads: put the encoded frame into `outbox` (newest only) and wake the service
 //     thread through Hub::post_writable() + the wake callback (lws_cancel_service()).
 //   The Session lives in a shared_ptr: whichever thread drops the last reference frees it, so
@@ -63,13 +65,14 @@ struct Session {
   std::uint64_t last_sent_render_no = 0;
   std::uint64_t frames_dropped = 0;
   // -- render thread writes, service thread reads (stats)
+  int render_thread = -1;  // the render thread that draws this session (-1: none chosen yet)
   std::uint64_t render_no = 0;
   std::uint32_t impostors_displayed = 0;
   double scene_quality = 0.0, failure_rate = 0.0;
   StatsWindow window;
 };
 
-// The list of live sessions plus the render thread's wake-up, and the ids whose outbox has a
+// The list of live sessions plus the render threads' wake-up, and the ids whose outbox has a
 // frame for the service thread. All methods are thread-safe.
 class Hub {
  public:
@@ -80,7 +83,10 @@ class Hub {
 
   void notify_render();  // something changed (camera, ack, settings, sessions, stop)
   // Render thread: waits until notified or `deadline_us` (monotonic µs of stream::now_us()).
-  void wait_render(std::int64_t deadline_us);
+  // `seen` is the waiter's own count of the notifications it has seen (start it at 0): a
+  // notification since the waiter's last wait returns at once, and one notification wakes every
+  // render thread, each with its own count.
+  void wait_render(std::int64_t deadline_us, std::uint64_t& seen);
 
   void set_wake(std::function<void()> wake);  // called (any thread) after post_writable
   void post_writable(std::uint64_t id);
@@ -90,7 +96,7 @@ class Hub {
   mutable std::mutex mu_;
   std::vector<std::shared_ptr<Session>> sessions_;
   std::condition_variable cv_;
-  bool poked_ = false;
+  std::uint64_t pokes_ = 0;  // notifications so far
   std::vector<std::uint64_t> writable_;
   std::function<void()> wake_;
 };

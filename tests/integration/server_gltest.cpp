@@ -363,6 +363,51 @@ TEST(ServerMetricsStreamed, ImpostorsShownAndNoFailures) {
   EXPECT_EQ(m.failures, 0.0);
 }
 
+// Two render threads: the sessions are shared out between them (each thread draws its own, with
+// its own GL context and engine), every session keeps its frames while another joins and
+// leaves, and each thread's cache keeps the scene's budget (tiny_scene: cache_mb 8 each).
+TEST(ServerRenderThreads, TwoThreadsShareTheSessionsAndTheBudget) {
+  itest::ServerProcess srv;
+  ASSERT_TRUE(srv.start({"--scene", tiny_scene(), "--max-sessions", "4", "--render-threads", "2"}));
+  Session a, b;
+  ASSERT_TRUE(a.hello(srv.port()));
+  ASSERT_TRUE(b.hello(srv.port(), 160, 120));
+  ASSERT_TRUE(a.send(camera(1, 24)));
+  ASSERT_TRUE(b.send(camera(1, 20, 30)));
+  ASSERT_TRUE(a.frame_where([](const Frame& f) { return f.h.camera_seq == 1 && f.jpeg_w == 320; }));
+  ASSERT_TRUE(b.frame_where([](const Frame& f) { return f.h.camera_seq == 1 && f.jpeg_w == 160; }));
+  {
+    Session c;
+    ASSERT_TRUE(c.hello(srv.port(), 128, 128));
+    ASSERT_TRUE(c.any_frame());
+    c.ws.close_socket();  // leaves without a close handshake
+  }
+  for (std::uint32_t seq = 2; seq <= 4; ++seq) {
+    ASSERT_TRUE(a.send(camera(seq, 24 - double(seq))));
+    ASSERT_TRUE(b.send(camera(seq, 20 - double(seq), 30)));
+    ASSERT_TRUE(a.frame_where([&](const Frame& f) { return f.h.camera_seq == seq; })) << seq;
+    ASSERT_TRUE(b.frame_where([&](const Frame& f) { return f.h.camera_seq == seq; })) << seq;
+  }
+  // Each thread reports its cache once a second: wait for both in the sums.
+  double t0 = 0, t1 = 0, budget = 0, texture = 0;
+  for (int i = 0; i < 50; ++i) {
+    const auto m = itest::http_request(srv.port(), "GET", "/metrics");
+    ASSERT_EQ(m.status, 200);
+    t0 = itest::metric_value(m.body, "canopy_render_thread_frames_total{thread=\"0\"}");
+    t1 = itest::metric_value(m.body, "canopy_render_thread_frames_total{thread=\"1\"}");
+    budget = itest::metric_value(m.body, "canopy_impostor_budget_bytes");
+    texture = itest::metric_value(m.body, "canopy_impostor_texture_bytes");
+    if (budget >= 16.0 * 1024 * 1024) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  EXPECT_GT(t0, 0.0) << "thread 0 drew frames";
+  EXPECT_GT(t1, 0.0) << "thread 1 drew frames";
+  EXPECT_EQ(budget, 16.0 * 1024 * 1024) << "8 MiB a thread";
+  EXPECT_GT(texture, 0.0);
+  EXPECT_LE(texture, budget);
+  EXPECT_EQ(srv.stop(SIGTERM), 0);
+}
+
 // ---- separate servers for admission and access control ----
 TEST(ServerAdmission, FullServerClosesWith1013AndHealthzNotReady) {
   itest::ServerProcess srv;
@@ -455,6 +500,8 @@ TEST(ServerCli, BadFlagsExitTwoWithOneLine) {
   EXPECT_NE(err.find("canopy-server:"), std::string::npos);
   EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
   EXPECT_EQ(itest::run_server_to_exit({"--port", "70000"}, &err), 2);
+  EXPECT_EQ(itest::run_server_to_exit({"--render-threads", "0"}, &err), 2);
+  EXPECT_NE(err.find("render-threads"), std::string::npos) << err;
   EXPECT_EQ(itest::run_server_to_exit({"--quality", "80", "--max-quality", "50"}, &err), 2);
   const std::string bad_cfg = write_file("bad-config.json", R"({"port": 1, "colour": "red"})");
   EXPECT_EQ(itest::run_server_to_exit({"--config", bad_cfg}, &err), 2);

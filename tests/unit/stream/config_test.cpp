@@ -24,11 +24,13 @@ TEST(ServerConfig, DefaultsAreValid) {
 TEST(ServerConfig, JsonKeysApply) {
   ServerConfig c;
   std::string err;
-  ASSERT_EQ(load_config_json(R"({"port": 9000, "host": "0.0.0.0", "max_sessions": 3, "target_fps": 20,
+  ASSERT_EQ(
+      load_config_json(R"({"port": 9000, "host": "0.0.0.0", "max_sessions": 3, "target_fps": 20,
       "allowed_origins": ["https://a.example", "https://b.example"], "token": "t0k", "max_width": 1024,
       "quality": 85, "moving_quality": 55, "gl": "surfaceless", "still_ms": 120,
-      "idle_timeout_s": 30, "half_open_s": 10})", c, err),
-            ConfigError::none)
+      "idle_timeout_s": 30, "half_open_s": 10, "render_threads": 2})",
+                       c, err),
+      ConfigError::none)
       << err;
   EXPECT_EQ(c.port, 9000);
   EXPECT_EQ(c.host, "0.0.0.0");
@@ -41,6 +43,7 @@ TEST(ServerConfig, JsonKeysApply) {
   EXPECT_EQ(c.gl, "surfaceless");
   EXPECT_DOUBLE_EQ(c.idle_timeout_s, 30);
   EXPECT_EQ(c.half_open_s, 10);
+  EXPECT_EQ(c.render_threads, 2);
   EXPECT_EQ(validate(c, err), ConfigError::none) << err;
   EXPECT_EQ(limits_of(c).max_width, 1024);
 }
@@ -76,6 +79,8 @@ TEST(ServerConfig, ValidationCatchesRangesAndInconsistency) {
   check([](ServerConfig& c) { c.gl = "vulkan"; }, ConfigError::out_of_range);
   check([](ServerConfig& c) { c.token = std::string(2000, 'x'); }, ConfigError::out_of_range);
   check([](ServerConfig& c) { c.encoder_threads = 0; }, ConfigError::out_of_range);
+  check([](ServerConfig& c) { c.render_threads = 0; }, ConfigError::out_of_range);
+  check([](ServerConfig& c) { c.render_threads = 9; }, ConfigError::out_of_range);
   check([](ServerConfig& c) { c.idle_timeout_s = 0; }, ConfigError::out_of_range);
   check([](ServerConfig& c) { c.idle_timeout_s = std::nan(""); }, ConfigError::out_of_range);
   check([](ServerConfig& c) { c.half_open_s = 1; }, ConfigError::out_of_range);

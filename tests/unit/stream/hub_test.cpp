@@ -22,8 +22,38 @@ TEST(HubThreads, NotifyBeforeWaitIsNotLost) {
   Hub hub;
   hub.notify_render();
   const std::int64_t t0 = now_us();
-  hub.wait_render(t0 + 10'000'000);
+  std::uint64_t seen = 0;
+  hub.wait_render(t0 + 10'000'000, seen);
   EXPECT_LT(now_us() - t0, 5'000'000);
+  // The notification is used up: the next wait runs to its deadline.
+  const std::int64_t t1 = now_us();
+  hub.wait_render(t1 + 20'000, seen);
+  EXPECT_GE(now_us() - t1, 20'000);
+}
+
+// Several render threads, each with its own count: one notification wakes every one of them,
+// also one that was not waiting when it came (it was drawing a frame).
+TEST(HubThreads, OneNotifyWakesEveryRenderThread) {
+  Hub hub;
+  constexpr int kWaiters = 3;
+  std::atomic<int> woken{0};
+  std::vector<std::int64_t> waited(kWaiters, 0);
+  std::vector<std::thread> waiters;
+  for (int i = 0; i < kWaiters; ++i)
+    waiters.emplace_back([&, i] {
+      std::uint64_t seen = 0;
+      if (i == 0) std::this_thread::sleep_for(std::chrono::milliseconds(100));  // "drawing"
+      const std::int64_t t0 = now_us();
+      hub.wait_render(t0 + 20'000'000, seen);
+      waited[std::size_t(i)] = now_us() - t0;
+      woken++;
+    });
+  std::this_thread::sleep_for(std::chrono::milliseconds(30));
+  hub.notify_render();
+  for (auto& t : waiters) t.join();
+  EXPECT_EQ(woken.load(), kWaiters);
+  for (int i = 0; i < kWaiters; ++i)
+    EXPECT_LT(waited[std::size_t(i)], 10'000'000) << "waiter " << i;
 }
 
 TEST(HubThreads, ServiceRenderAndEncodersRaceWithoutLosingFrames) {
@@ -38,6 +68,7 @@ TEST(HubThreads, ServiceRenderAndEncodersRaceWithoutLosingFrames) {
   std::vector<std::shared_ptr<Session>> to_encode;
   std::mutex q_mu;
   std::thread render([&] {
+    std::uint64_t seen = 0;
     while (!stop) {
       for (const auto& s : hub.snapshot()) {
         std::lock_guard lock(s->mu);
@@ -48,7 +79,7 @@ TEST(HubThreads, ServiceRenderAndEncodersRaceWithoutLosingFrames) {
         std::lock_guard ql(q_mu);
         to_encode.push_back(s);
       }
-      hub.wait_render(now_us() + 1000);
+      hub.wait_render(now_us() + 1000, seen);
     }
   });
   // Encoder threads: newest frame only into the outbox, then wake the service thread.

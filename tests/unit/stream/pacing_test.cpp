@@ -441,7 +441,8 @@ TEST(Hub, NotifyWakesTheRenderWait) {
     hub.notify_render();
   });
   const std::int64_t t0 = now_us();
-  hub.wait_render(t0 + 5'000'000);
+  std::uint64_t seen = 0;
+  hub.wait_render(t0 + 5'000'000, seen);
   const std::int64_t waited = now_us() - t0;
   t.join();
   EXPECT_LT(waited, 2'000'000);
