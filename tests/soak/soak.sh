@@ -19,6 +19,7 @@ samples the server process every interval and checks for growth and errors.
   --height H        frame height (default 240)
   --fps F           target frames per second per client, 1..60 (default 30)
   --interval S      sample period in seconds (default 5)
+  --render-threads N  the server's render threads, 1..8 (default 1)
   --out DIR         output folder (default: a new mktemp folder, printed)
   --server BIN      canopy-server binary (default build/bin/canopy-server)
   --load BIN        canopy-load binary (default build/bin/canopy-load)
@@ -33,7 +34,7 @@ is_uint() { [[ "$1" =~ ^[0-9]+$ ]]; }
 is_num() { [[ "$1" =~ ^[0-9]+([.][0-9]+)?$|^[.][0-9]+$ ]]; }
 positive() { awk -v v="$1" 'BEGIN { exit !(v + 0 > 0) }'; }
 
-clients=4 minutes=3 width=320 height=240 fps=30 interval=5 out=""
+clients=4 minutes=3 width=320 height=240 fps=30 interval=5 out="" render_threads=1
 server_bin=$repo/build/bin/canopy-server
 load_bin=$repo/build/bin/canopy-load
 
@@ -41,7 +42,7 @@ while [ $# -gt 0 ]; do
   opt=$1
   case "$opt" in
     --help|-h) usage; exit 0 ;;
-    --clients|--minutes|--width|--height|--fps|--interval|--out|--server|--load)
+    --clients|--minutes|--width|--height|--fps|--interval|--render-threads|--out|--server|--load)
       [ $# -ge 2 ] || die_usage "missing value for $opt (try --help)"
       val=$2; shift 2 ;;
     --*=*) set -- "${opt%%=*}" "${opt#*=}" "${@:2}"; continue ;;
@@ -65,6 +66,9 @@ while [ $# -gt 0 ]; do
     --interval) { is_num "$val" && awk -v v="$val" 'BEGIN { exit !(v >= 0.5) }'; } ||
                   die_usage "--interval must be a number of seconds >= 0.5, got '$val'"
                 interval=$val ;;
+    --render-threads) { is_uint "$val" && [ "$val" -ge 1 ] && [ "$val" -le 8 ]; } ||
+                        die_usage "--render-threads must be an integer in [1, 8], got '$val'"
+                      render_threads=$((10#$val)) ;;
     --out) [ -n "$val" ] || die_usage "--out must not be empty"; out=$val ;;
     --server) server_bin=$val ;;
     --load) load_bin=$val ;;
@@ -134,7 +138,8 @@ PY
 }
 
 # --- server --------------------------------------------------------------------------------------
-"$server_bin" --port 0 --host 127.0.0.1 --max-sessions "$capacity" >"$out/server.log" 2>"$out/server.err" &
+"$server_bin" --port 0 --host 127.0.0.1 --max-sessions "$capacity" --render-threads "$render_threads" \
+  >"$out/server.log" 2>"$out/server.err" &
 server_pid=$!
 port="" t_start=$(now)
 while :; do
@@ -153,7 +158,7 @@ while :; do
   sleep 0.2
 done
 base=http://127.0.0.1:$port
-echo "soak: canopy-server pid $server_pid on port $port (max-sessions $capacity)"
+echo "soak: canopy-server pid $server_pid on port $port (max-sessions $capacity, render-threads $render_threads)"
 
 metrics() { curl -s --max-time 3 "$base/metrics" 2>/dev/null; }
 metric() {  # metric TEXT NAME -> value or empty
