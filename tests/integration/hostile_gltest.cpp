@@ -15,6 +15,9 @@
 //   Extremes         cameras far outside the scene, inside a trunk, on its bounding cylinder,
 //                    straight up / down, FOV 1 and 179: frames keep coming, no NaN in the engine.
 //   StaticFiles      traversal (plain and encoded), long URLs, methods, types, security headers.
+// The server runs two render threads (--render-threads 2): the witness is drawn by one, and the
+// probe sessions that come and go mostly by the other, so every case also checks that
+// sessions joining and leaving one thread never stall the other's.
 // Numbers (cases, RSS, fds, frame rates) are printed as "[hostile] ..." lines for the notes.
 #include <arpa/inet.h>
 #include <gtest/gtest.h>
@@ -164,7 +167,8 @@ class Hostile : public ::testing::Test {
     ASSERT_TRUE(
         server_->start({"--scene", itest::tiny_scene(), "--max-sessions", "12", "--target-fps",
                         "30", "--max-camera-rate", std::to_string(kMaxCameraRate), "--idle-timeout",
-                        std::to_string(kIdleTimeoutS), "--half-open", std::to_string(kHalfOpenS)}));
+                        std::to_string(kIdleTimeoutS), "--half-open", std::to_string(kHalfOpenS),
+                        "--render-threads", "2"}));
     witness_ = new Witness;
     witness_->start(server_->port());
     ASSERT_FALSE(witness_->dead());
@@ -178,6 +182,10 @@ class Hostile : public ::testing::Test {
       delete witness_;
       witness_ = nullptr;
     }
+    const auto m = itest::http_request(port(), "GET", "/metrics");
+    std::printf("[hostile] frames by render thread: %.0f / %.0f\n",
+                itest::metric_value(m.body, "canopy_render_thread_frames_total{thread=\"0\"}"),
+                itest::metric_value(m.body, "canopy_render_thread_frames_total{thread=\"1\"}"));
     EXPECT_EQ(server_->stop(SIGTERM), 0);
     delete server_;
     server_ = nullptr;
