@@ -105,26 +105,41 @@ std::string RenderLoop::gl_renderer() const {
   return gl_renderer_;
 }
 
-void RenderLoop::assign_threads(const std::vector<std::shared_ptr<Session>>& sessions) {
+void RenderLoop::assign_threads(const std::vector<std::shared_ptr<Session>>& sessions, int index,
+                                std::vector<std::uint64_t>& given_away) {
   std::lock_guard assign(assign_mu_);
   std::vector<int> load(std::size_t(rc_.render_threads), 0);
-  std::vector<Session*> unassigned;
+  std::vector<Session*> unassigned, mine;
   for (const auto& s : sessions) {
     std::lock_guard lock(s->mu);
     if (s->closed) continue;
-    if (s->render_thread >= 0 && s->render_thread < rc_.render_threads)
+    if (s->render_thread >= 0 && s->render_thread < rc_.render_threads) {
       ++load[std::size_t(s->render_thread)];
-    else
+      if (s->render_thread == index) mine.push_back(s.get());
+    } else {
       unassigned.push_back(s.get());
+    }
   }
-  if (unassigned.empty()) return;
+  bool changed = false;
   for (Session* s : unassigned) {
     const auto least = std::min_element(load.begin(), load.end());
     ++*least;
     std::lock_guard lock(s->mu);
     s->render_thread = int(least - load.begin());
+    changed = true;
   }
-  if (rc_.render_threads > 1) hub_.notify_render();  // the others may sleep until their next due
+  // Sessions leave unevenly: a thread two or more sessions above the least loaded one gives
+  // one of its own away, between its frames (so no frame of it is being drawn). The session
+  // starts over on the other thread (a new view; its impostors are baked again there).
+  const auto least = std::min_element(load.begin(), load.end());
+  if (!mine.empty() && load[std::size_t(index)] - *least >= 2) {
+    Session* s = mine.back();
+    std::lock_guard lock(s->mu);
+    s->render_thread = int(least - load.begin());
+    given_away.push_back(s->id);
+    changed = true;
+  }
+  if (changed && rc_.render_threads > 1) hub_.notify_render();  // the others may be asleep
 }
 
 void RenderLoop::report_cache(int index, const CacheTotals& totals) {
@@ -172,10 +187,13 @@ void RenderLoop::render_main(int index) {
   std::int64_t prev_end = -1, waited_us = 0;
   std::uint64_t prev_id = 0;
   std::uint64_t seen = 0;  // Hub::wait_render's count for this thread
+  std::vector<std::uint64_t> given_away;
 
   while (!stop_) {
     const auto sessions = hub_.snapshot();
-    assign_threads(sessions);
+    given_away.clear();
+    assign_threads(sessions, index, given_away);
+    for (const std::uint64_t id : given_away) views.erase(id);
     // Forget views of sessions that left (their impostors stay in this thread's cache).
     for (auto it = views.begin(); it != views.end();) {
       const bool live = std::any_of(sessions.begin(), sessions.end(), [&](const auto& s) { return s->id == it->first; });

@@ -8,7 +8,9 @@
 //     holds render_threads times the budget), one engine::View per session it draws and one
 //     gl::Framebuffer per distinct frame size; all of them live and die on that thread. A
 //     session is drawn by one thread only, chosen when a thread first sees it (the one with
-//     fewest live sessions), so its view, planner state and cached impostors stay with it.
+//     fewest live sessions), so its view, planner state and cached impostors stay with it;
+//     when viewers leave so that a thread has two or more sessions above another, it hands one
+//     over between its frames (the session starts over there: a new view, impostors re-baked).
 //     Each thread serves its sessions by deadline (earliest Pacer due time first), plans each
 //     frame for the rate its own moving sessions want together, reads the pixels back
 //     synchronously and hands the RGBA image to the encoder queue. Its only waits: for the
@@ -27,8 +29,8 @@
 //   if (!loop.start(err)) die(err);     // blocks until every GL context and engine is ready
 //   ... loop.stop();                    // joins every thread (also done by the destructor)
 // DOES NOT
-//   Touch sockets or lws, parse messages, or decide protocol errors; move a session from one
-//   render thread to another (a thread's sessions wait for it even when another is idle).
+//   Touch sockets or lws, parse messages, or decide protocol errors; share impostors between
+//   render threads (each bakes its own).
 #pragma once
 
 #include <atomic>
@@ -78,8 +80,11 @@ class RenderLoop {
   };
   void render_main(int index);
   void encode_main();
-  // Gives each session no render thread draws yet to the thread with fewest live sessions.
-  void assign_threads(const std::vector<std::shared_ptr<Session>>& sessions);
+  // Gives each session no render thread draws yet to the thread with fewest live sessions; and
+  // when render thread `index` has two or more sessions more than the least loaded thread, one
+  // of its own to that thread (its id appended to `given_away`: the caller drops its view).
+  void assign_threads(const std::vector<std::shared_ptr<Session>>& sessions, int index,
+                      std::vector<std::uint64_t>& given_away);
   // The late latch of a moving frame: waits (at most until other_due, another session's frame)
   // for a camera the session's Pacer says is due (Pacer::latch_wait_until). `seen`: the render
   // thread's Hub::wait_render count.

@@ -408,6 +408,43 @@ TEST(ServerRenderThreads, TwoThreadsShareTheSessionsAndTheBudget) {
   EXPECT_EQ(srv.stop(SIGTERM), 0);
 }
 
+// When viewers leave so that one render thread has two sessions and the other none, one of the
+// two moves over: the idle thread draws frames again, and both sessions keep theirs.
+TEST(ServerRenderThreads, ASessionMovesToAThreadLeftIdle) {
+  itest::ServerProcess srv;
+  ASSERT_TRUE(srv.start({"--scene", tiny_scene(), "--max-sessions", "4", "--render-threads", "2"}));
+  const auto thread_frames = [&](int t) {
+    const auto m = itest::http_request(srv.port(), "GET", "/metrics");
+    return itest::metric_value(
+        m.body, "canopy_render_thread_frames_total{thread=\"" + std::to_string(t) + "\"}");
+  };
+  // Given in turn to the thread with fewest sessions: a and c to thread 0, b and d to thread 1.
+  Session a, b, c, d;
+  ASSERT_TRUE(a.hello(srv.port(), 128, 96));
+  ASSERT_TRUE(a.any_frame());
+  ASSERT_TRUE(b.hello(srv.port(), 128, 96));
+  ASSERT_TRUE(b.any_frame());
+  ASSERT_TRUE(c.hello(srv.port(), 128, 96));
+  ASSERT_TRUE(c.any_frame());
+  ASSERT_TRUE(d.hello(srv.port(), 128, 96));
+  ASSERT_TRUE(d.any_frame());
+  b.ws.close_socket();
+  d.ws.close_socket();
+  // Let the server see them go and the last frames settle, then stream with a and c only.
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  const double before = thread_frames(1);
+  for (std::uint32_t seq = 1; seq <= 10; ++seq) {
+    ASSERT_TRUE(a.send(camera(seq, 26 - double(seq) * 0.5)));
+    ASSERT_TRUE(c.send(camera(seq, 24 - double(seq) * 0.5, 20)));
+    ASSERT_TRUE(a.frame_where([&](const Frame& f) { return f.h.camera_seq == seq; })) << seq;
+    ASSERT_TRUE(c.frame_where([&](const Frame& f) { return f.h.camera_seq == seq; })) << seq;
+  }
+  const double after = thread_frames(1);
+  EXPECT_GE(after - before, 5.0) << "thread 1 drew " << after - before
+                                 << " frames after b and d left";
+  EXPECT_EQ(srv.stop(SIGTERM), 0);
+}
+
 // ---- separate servers for admission and access control ----
 TEST(ServerAdmission, FullServerClosesWith1013AndHealthzNotReady) {
   itest::ServerProcess srv;
