@@ -195,8 +195,10 @@ int main(int argc, char** argv) {
   paths.protocol_dir = locate("protocol");
   stream::Server server(cfg, *forest, icfg, paths);
   if (!server.start(err)) return std::fprintf(stderr, "canopy-server: %s\n", err.c_str()), app::kExitFailure;
-  std::fprintf(stderr, "canopy-server: %s, %zu trees; GL: %s\n", scene_name.c_str(), forest->instances().size(),
-               server.gl_renderer().c_str());
+  const std::string threads =
+      cfg.render_threads > 1 ? ", " + std::to_string(cfg.render_threads) + " render threads" : "";
+  std::fprintf(stderr, "canopy-server: %s, %zu trees; GL: %s%s\n", scene_name.c_str(),
+               forest->instances().size(), server.gl_renderer().c_str(), threads.c_str());
   std::printf("canopy-server: serving http://%s:%d/ (WebSocket ws://%s:%d/ws)\n", cfg.host.c_str(), server.port(),
               cfg.host.c_str(), server.port());
   std::fflush(stdout);
