@@ -231,8 +231,8 @@ void RenderLoop::render_main(int index) {
       }
     }
     if (now >= next_cache_report) {
-      const auto cs =
-          eng->cache().stats();  // this thread's cache, shared by its sessions' planners
+      // This thread's cache, shared by its sessions' planners; the gauges sum every thread's.
+      const auto cs = eng->cache().stats();
       report_cache(index, {cs.bytes, cs.entries, eng->atlas_bytes(), cs.budget_bytes});
       next_cache_report = now + 1'000'000;
     }

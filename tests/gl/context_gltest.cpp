@@ -102,7 +102,7 @@ bool draws_triangle(std::string& why) {
 // draw at once; the first one's context goes while the second still draws with its own, which
 // must keep working (the display is terminated only with its last context).
 TEST(ContextGL, TwoThreadsEachWithItsOwnContext) {
-  std::atomic<int> step{0};  // 1: both drew; 2: the first released its context
+  std::atomic<int> step{0};  // 1: one drew; 2: both drew; 3: a released its context; < 0: failed
   std::string why_a, why_b, why_b_after;
   bool a_ok = false, b_ok = false, b_after_ok = false, display_live = false;
   std::thread a([&] {
@@ -123,7 +123,7 @@ TEST(ContextGL, TwoThreadsEachWithItsOwnContext) {
     auto ctx = Context::create();
     if (!ctx) {
       why_b = ctx.error();
-      step = -1;
+      step = -100;
       return;
     }
     b_ok = draws_triangle(why_b);
