@@ -183,8 +183,12 @@ Result<Context> Context::create(const ContextOptions& options) {
       std::all_of(users.begin(), users.end(), [](const auto& u) { return u.second.software; })) {
     // Mesa's other display, its software device, before the default display; then the
     // displays no live context uses first (a hardware display in use is shared instead).
-    if (options.platform == Platform::Auto)
-      tries.insert(tries.begin() + 2, Attempt{Platform::Device, device_display(true)});
+    if (options.platform == Platform::Auto) {
+      const auto default_display = std::find_if(tries.begin(), tries.end(), [](const Attempt& a) {
+        return a.platform == Platform::Auto;
+      });
+      tries.insert(default_display, Attempt{Platform::Device, device_display(true)});
+    }
     std::stable_partition(tries.begin(), tries.end(),
                           [&](const Attempt& a) { return users.count(a.display) == 0; });
   }
