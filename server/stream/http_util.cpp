@@ -194,13 +194,13 @@ void ServerMetrics::render_parts(const RenderParts& parts) {
   impostors_shown_ += parts.impostors;
   failures_ += parts.failures;
   pops_ += parts.pops;
-  if (parts.thread >= 0 && std::size_t(parts.thread) < thread_frames_.size())
-    ++thread_frames_[std::size_t(parts.thread)];
+  if (parts.thread >= 0 && std::size_t(parts.thread) < threads_.size())
+    ++threads_[std::size_t(parts.thread)].frames;
 }
 
 void ServerMetrics::render_threads(int n) {
   std::lock_guard lock(mu_);
-  thread_frames_.assign(std::size_t(std::max(1, n)), 0);
+  threads_.assign(std::size_t(std::max(1, n)), ThreadTotals{});
 }
 
 void ServerMetrics::frame_dropped() {
@@ -244,13 +244,10 @@ void ServerMetrics::protocol_error() {
   ++protocol_errors_;
 }
 
-void ServerMetrics::cache(std::uint64_t bytes, std::uint64_t entries, std::uint64_t atlas_bytes,
-                          std::uint64_t budget_bytes) {
+void ServerMetrics::cache(int thread, const CacheTotals& totals) {
   std::lock_guard lock(mu_);
-  cache_bytes_ = bytes;
-  cache_entries_ = entries;
-  atlas_bytes_ = atlas_bytes;
-  budget_bytes_ = budget_bytes;
+  if (thread >= 0 && std::size_t(thread) < threads_.size())
+    threads_[std::size_t(thread)].cache = totals;
 }
 
 std::string ServerMetrics::prometheus(int sessions, int capacity) const {
@@ -292,27 +289,35 @@ std::string ServerMetrics::prometheus(int sessions, int capacity) const {
       "# HELP canopy_render_thread_frames_total Frames rendered (sent or not) by each render "
       "thread (render_threads); sessions are shared out among the threads.\n"
       "# TYPE canopy_render_thread_frames_total counter\n");
-  for (std::size_t i = 0; i < thread_frames_.size(); ++i)
+  CacheTotals sum;  // over the render threads' caches
+  for (std::size_t i = 0; i < threads_.size(); ++i) {
+    const CacheTotals& c = threads_[i].cache;
+    sum.bytes += c.bytes, sum.entries += c.entries;
+    sum.atlas_bytes += c.atlas_bytes, sum.budget_bytes += c.budget_bytes;
     out.append("canopy_render_thread_frames_total{thread=\"")
         .append(std::to_string(i))
         .append("\"} ")
-        .append(std::to_string(thread_frames_[i]))
+        .append(std::to_string(threads_[i].frames))
         .append("\n");
+  }
   counter(out, "canopy_frames_dropped_total", "Frames replaced by a newer one before sending.", frames_dropped_);
   counter(out, "canopy_bytes_sent_total", "Binary frame bytes written.", bytes_sent_);
-  counter(out, "canopy_impostor_cache_bytes", "Impostor cache bytes, all views.", cache_bytes_, "gauge");
+  counter(out, "canopy_impostor_cache_bytes", "Impostor cache bytes, all views.", sum.bytes,
+          "gauge");
   if (const std::optional<std::uint64_t> heap = heap_in_use_bytes())
     counter(out, "canopy_heap_in_use_bytes",
             "Bytes of the process's heap in use (malloc'd and not freed, GL's buffers included): "
             "a leak grows it. RSS also keeps freed blocks (M_TRIM_THRESHOLD), per thread arena.",
             *heap, "gauge");
-  counter(out, "canopy_impostor_cache_entries", "Impostor cache entries, all views.", cache_entries_, "gauge");
+  counter(out, "canopy_impostor_cache_entries", "Impostor cache entries, all views.", sum.entries,
+          "gauge");
   counter(out, "canopy_impostor_texture_bytes",
-          "GPU memory the impostor atlas holds (arrays, mips, bake depth).", atlas_bytes_, "gauge");
+          "GPU memory the impostor atlas holds (arrays, mips, bake depth).", sum.atlas_bytes,
+          "gauge");
   counter(out, "canopy_impostor_budget_bytes",
           "impostors.cache_mb in bytes, times render_threads (a cache each); both totals stay "
           "within it.",
-          budget_bytes_, "gauge");
+          sum.budget_bytes, "gauge");
   frame_.write(out, "canopy_frame_seconds", "Server time per frame: render + readback + encode.");
   render_.write(out, "canopy_render_seconds", "Render + readback time per frame.");
   encode_.write(out, "canopy_encode_seconds", "JPEG encode time per frame.");

@@ -92,7 +92,8 @@ class ServerMetrics {
   };
   // Render thread, every frame rendered (sent or not). Empty parts are not observed.
   void render_parts(const RenderParts& parts);
-  // How many render threads the server runs (each counts its frames from 0); default 1.
+  // How many render threads the server runs (each counts its frames and its cache from 0);
+  // default 1.
   void render_threads(int n);
   void session_opened();
   void session_rejected(std::string_view reason);  // full, unauthorized, ...
@@ -101,11 +102,13 @@ class ServerMetrics {
   void camera_latched();  // render thread: a frame drawn from a camera newer than it planned for
   void latch_waited(double seconds);  // render thread: waited at the latch for a camera due
   void protocol_error();
-  // Impostor cache totals (render threads: the sums over their caches): bytes the entries use,
-  // entries, and the GPU memory the texture atlases hold (arrays, mips, bake depth), all
-  // bounded by the budget.
-  void cache(std::uint64_t bytes, std::uint64_t entries, std::uint64_t atlas_bytes,
-             std::uint64_t budget_bytes);
+  // Impostor cache totals of one render thread's cache: bytes the entries use, entries, and the
+  // GPU memory its texture atlas holds (arrays, mips, bake depth), all bounded by its budget.
+  // /metrics shows the sums over the threads.
+  struct CacheTotals {
+    std::uint64_t bytes = 0, entries = 0, atlas_bytes = 0, budget_bytes = 0;
+  };
+  void cache(int thread, const CacheTotals& totals);
   std::string prometheus(int sessions, int capacity) const;
 
  private:
@@ -114,9 +117,11 @@ class ServerMetrics {
   std::uint64_t sessions_total_ = 0, rejected_full_ = 0, rejected_auth_ = 0, protocol_errors_ = 0;
   std::uint64_t timed_out_ = 0, nonfinite_ = 0, latched_ = 0, floor_bound_ = 0, leading_ = 0;
   std::uint64_t impostors_shown_ = 0, failures_ = 0, pops_ = 0;
-  std::uint64_t cache_bytes_ = 0, cache_entries_ = 0, atlas_bytes_ = 0, budget_bytes_ = 0;
-  std::vector<std::uint64_t> thread_frames_ =
-      std::vector<std::uint64_t>(1, 0);  // per render thread
+  struct ThreadTotals {
+    std::uint64_t frames = 0;
+    CacheTotals cache;
+  };
+  std::vector<ThreadTotals> threads_ = std::vector<ThreadTotals>(1);  // per render thread
   Histogram frame_, render_, encode_, latency_;
   Histogram plan_, bake_, draw_, readback_, latch_wait_, scene_quality_;
 };

@@ -61,7 +61,6 @@ RenderLoop::RenderLoop(const engine::Forest& forest, const impostor::Config& cfg
                        ServerMetrics& metrics, const RenderConfig& rc)
     : forest_(forest), cfg_(cfg), hub_(hub), metrics_(metrics), rc_(rc) {
   rc_.render_threads = std::max(1, rc_.render_threads);
-  cache_totals_.assign(std::size_t(rc_.render_threads), CacheTotals{});
   metrics_.render_threads(rc_.render_threads);
 }
 
@@ -142,21 +141,6 @@ void RenderLoop::assign_threads(const std::vector<std::shared_ptr<Session>>& ses
   if (changed && rc_.render_threads > 1) hub_.notify_render();  // the others may be asleep
 }
 
-void RenderLoop::report_cache(int index, const CacheTotals& totals) {
-  CacheTotals sum;
-  {
-    std::lock_guard lock(cache_mu_);
-    cache_totals_[std::size_t(index)] = totals;
-    for (const CacheTotals& t : cache_totals_) {
-      sum.bytes += t.bytes;
-      sum.entries += t.entries;
-      sum.atlas_bytes += t.atlas_bytes;
-      sum.budget_bytes += t.budget_bytes;
-    }
-  }
-  metrics_.cache(sum.bytes, sum.entries, sum.atlas_bytes, sum.budget_bytes);
-}
-
 // ---- render threads ----
 void RenderLoop::render_main(int index) {
   auto ctx = gl::Context::create(
@@ -233,7 +217,7 @@ void RenderLoop::render_main(int index) {
     if (now >= next_cache_report) {
       // This thread's cache, shared by its sessions' planners; the gauges sum every thread's.
       const auto cs = eng->cache().stats();
-      report_cache(index, {cs.bytes, cs.entries, eng->atlas_bytes(), cs.budget_bytes});
+      metrics_.cache(index, {cs.bytes, cs.entries, eng->atlas_bytes(), cs.budget_bytes});
       next_cache_report = now + 1'000'000;
     }
     if (!best) {

@@ -89,11 +89,6 @@ class RenderLoop {
   // for a camera the session's Pacer says is due (Pacer::latch_wait_until). `seen`: the render
   // thread's Hub::wait_render count.
   void wait_for_due_camera(Session& s, std::int64_t other_due, std::uint64_t& seen);
-  // Reports the sum of every thread's cache totals, `index`'s set to `totals`.
-  struct CacheTotals {
-    std::uint64_t bytes = 0, entries = 0, atlas_bytes = 0, budget_bytes = 0;
-  };
-  void report_cache(int index, const CacheTotals& totals);
   void push_job(Job job);
   void deliver(Job& job, EncodedFrame frame);
 
@@ -113,9 +108,6 @@ class RenderLoop {
   std::string start_error_, gl_renderer_;
 
   std::mutex assign_mu_;  // one assign_threads at a time
-
-  std::mutex cache_mu_;
-  std::vector<CacheTotals> cache_totals_;  // per render thread
 
   std::mutex job_mu_;
   std::condition_variable job_cv_;

@@ -102,7 +102,7 @@ TEST(ServerMetrics, PrometheusTextCountsFrames) {
   m.frame_dropped();
   m.session_opened();
   m.session_rejected("server_full");
-  m.cache(4096, 12, 8192, 65536);
+  m.cache(0, {4096, 12, 8192, 65536});
   const std::string t = m.prometheus(2, 8);
   for (const char* line :
        {"canopy_sessions 2\n", "canopy_sessions_capacity 8\n", "canopy_frames_sent_total 2\n",
@@ -111,6 +111,33 @@ TEST(ServerMetrics, PrometheusTextCountsFrames) {
         "canopy_impostor_cache_entries 12\n", "canopy_impostor_texture_bytes 8192\n",
         "canopy_impostor_budget_bytes 65536\n", "canopy_encode_seconds_count 2\n"})
     EXPECT_TRUE(has(t, line)) << line;
+}
+
+// Two render threads: each reports its own cache and counts its own frames; /metrics shows the
+// caches' sums and the frames per thread. A thread number out of range is not counted.
+TEST(ServerMetrics, RenderThreadsSumTheirCachesAndCountTheirFrames) {
+  ServerMetrics m;
+  m.render_threads(2);
+  m.cache(0, {4096, 12, 8192, 65536});
+  m.cache(1, {1024, 3, 4096, 65536});
+  m.cache(0, {2048, 10, 8192, 65536});  // thread 0's newer totals replace its older ones
+  m.cache(7, {1, 1, 1, 1});
+  ServerMetrics::RenderParts p;
+  p.thread = 1;
+  m.render_parts(p);
+  m.render_parts(p);
+  p.thread = 0;
+  m.render_parts(p);
+  p.thread = 5;
+  m.render_parts(p);
+  const std::string t = m.prometheus(2, 8);
+  for (const char* line :
+       {"canopy_impostor_cache_bytes 3072\n", "canopy_impostor_cache_entries 13\n",
+        "canopy_impostor_texture_bytes 12288\n", "canopy_impostor_budget_bytes 131072\n",
+        "canopy_render_thread_frames_total{thread=\"0\"} 1\n",
+        "canopy_render_thread_frames_total{thread=\"1\"} 2\n"})
+    EXPECT_TRUE(has(t, line)) << line << t;
+  EXPECT_FALSE(has(t, "thread=\"5\"")) << t;
 }
 
 TEST(ServerMetrics, RenderPartsObserveOnlyWhatIsKnown) {
